@@ -12,6 +12,7 @@ names the parameter, the bad value and what is allowed.
 
 from __future__ import annotations
 
+import types
 import typing
 from collections.abc import Mapping
 from dataclasses import dataclass
@@ -65,6 +66,7 @@ class ParamInfo:
     exclusive_minimum: bool
     exclusive_maximum: bool
     choices: tuple | None
+    optional: bool = False  # ``X | None``: None (the default) means "not given"
 
     @property
     def allowed(self) -> str:
@@ -147,6 +149,11 @@ class Params(BaseModel):
         for name, f in cls.model_fields.items():
             ann = f.annotation
             choices = None
+            optional = False
+            if typing.get_origin(ann) in (typing.Union, types.UnionType):
+                args = [a for a in typing.get_args(ann) if a is not type(None)]
+                optional = len(args) < len(typing.get_args(ann))
+                ann = args[0] if len(args) == 1 else ann  # ``X | None``: an optional X
             if typing.get_origin(ann) is Literal:
                 choices = typing.get_args(ann)
                 base = type(choices[0])
@@ -169,7 +176,7 @@ class Params(BaseModel):
                 default=f.default, description=f.description or "",
                 symbol=extra.get("symbol"), unit=extra.get("unit"),
                 minimum=lo, maximum=hi, exclusive_minimum=ex_lo, exclusive_maximum=ex_hi,
-                choices=choices,
+                choices=choices, optional=optional,
             ))
         return infos
 
