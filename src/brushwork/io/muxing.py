@@ -35,9 +35,9 @@ def concat_video(files: list[tuple[Path, int]], out_path: Path, *, fps, audio, c
     """Join H.264 chunk files ``(path, first frame)`` into *out_path* with *audio*'s sound."""
     import av
 
-    from ..io.images import _reason
-    from ..io._audio import AudioTrack
-    from ..io.video import check_video_output_path
+    from .images import _reason
+    from ._audio import AudioTrack
+    from .video import check_video_output_path
 
     out_path, fmt = check_video_output_path(out_path)
     where = f"cannot write '{out_path}'"
@@ -100,7 +100,7 @@ def concat_video(files: list[tuple[Path, int]], out_path: Path, *, fps, audio, c
 
 
 def _reencode(files, out_path, *, fps, audio, crf, preset) -> None:
-    from ..io.video import VideoReader, VideoWriter
+    from .video import VideoReader, VideoWriter
 
     with VideoWriter(out_path, fps=fps, crf=crf, preset=preset,
                      audio_from=audio if audio is not None and audio.has_audio else None) as w:
@@ -112,8 +112,8 @@ def _reencode(files, out_path, *, fps, audio, crf, preset) -> None:
 
 def concat_frames(files: list[tuple[Path, int]], out_path: Path) -> None:
     """Copy the PNG frames of chunk folders into the output folder or pattern, numbered from 0."""
-    from ..io.images import read_image
-    from ..io.sequences import ImageSequenceWriter, _list_frames
+    from .images import read_image
+    from .sequences import ImageSequenceWriter, _list_frames
 
     writer = ImageSequenceWriter(out_path)
     try:
