@@ -394,7 +394,7 @@ class _AudioSource:
 
 
 def _assemble(job, out_path: Path, kind: str, fps, audio: _AudioSource, crf, preset) -> None:
-    from ._assemble import concat_frames, concat_video
+    from ..io.muxing import concat_frames, concat_video
 
     if kind == "frames":
         concat_frames(job.files(), out_path)
