@@ -25,10 +25,11 @@ Limits
     Palette, 1-bit and CMYK files become gray or RGB; alpha is dropped unless asked for; a
     multi-frame file gives its first frame; gray WebP reads back as RGB (WebP has no gray).
 Atomic writes
-    :func:`write_image` encodes to memory, writes a hidden temporary file in the target folder
-    (mode ``0o644`` minus the umask), ``fsync``-s it and renames it over the final path with
-    :func:`os.replace`, removing it on failure: the final path is never half-written.  No
-    metadata (EXIF, ICC, text chunks) is written.
+    :func:`write_image` encodes to memory and writes the bytes with
+    :func:`brushwork.io.atomic.atomic_write_bytes` (a hidden temporary file in the target
+    folder, ``fsync``, :func:`os.replace`): the final path is never half-written.  No metadata
+    (EXIF, ICC, text chunks) is written.  Output paths are checked by
+    :func:`brushwork.io.paths.check_target` before any work.
 """
 
 from __future__ import annotations
@@ -36,7 +37,6 @@ from __future__ import annotations
 import contextlib
 import io
 import os
-import secrets
 import stat
 import struct
 import threading
@@ -49,6 +49,8 @@ from PIL import Image, ImageFile, UnidentifiedImageError
 
 from ..errors import InputError
 from ..image import check_image
+from .atomic import atomic_write_bytes
+from .paths import check_target, error_reason, quote_path
 
 __all__ = ["DEFAULT_MAX_PIXELS", "ImageWithAlpha", "read_image", "write_image", "check_output_path",
            "sniff_format",
@@ -92,7 +94,7 @@ def read_head(path_or_bytes, n: int) -> bytes:
         with open(path_or_bytes, "rb") as f:
             return f.read(n)
     except OSError as exc:
-        raise InputError(f"cannot read {_q(path_or_bytes)}: {_reason(exc)}") from exc
+        raise InputError(f"cannot read {quote_path(path_or_bytes)}: {error_reason(exc)}") from exc
 
 
 def sniff_format(path_or_bytes) -> str | None:
@@ -142,7 +144,7 @@ def read_image(path, *, max_pixels: int | None = None, with_alpha: bool = False)
     InputError
         Missing, empty, unreadable, unsupported, too large, corrupt or truncated file.
     """
-    where = f"cannot read {_q(path)}"
+    where = f"cannot read {quote_path(path)}"
     limit = _max_pixels(max_pixels)
     try:
         mode = os.stat(path).st_mode
@@ -155,7 +157,7 @@ def read_image(path, *, max_pixels: int | None = None, with_alpha: bool = False)
     except FileNotFoundError as exc:
         raise InputError(f"{where}: no such file") from exc
     except OSError as exc:
-        raise InputError(f"{where}: {_reason(exc)}") from exc
+        raise InputError(f"{where}: {error_reason(exc)}") from exc
     if not data:
         raise InputError(f"{where}: empty file")
     fmt = sniff_format(data)
@@ -186,7 +188,7 @@ def read_image(path, *, max_pixels: int | None = None, with_alpha: bool = False)
     except MemoryError as exc:
         raise InputError(f"{where}: not enough memory to decode it") from exc
     except _DECODE_ERRORS as exc:
-        why = "header not understood" if isinstance(exc, UnidentifiedImageError) else _reason(exc)
+        why = "header not understood" if isinstance(exc, UnidentifiedImageError) else error_reason(exc)
         raise InputError(f"{where}: corrupt or truncated {_NAMES[fmt]} data ({why})") from exc
     return ImageWithAlpha(image, alpha) if with_alpha else image
 
@@ -204,31 +206,7 @@ def check_output_path(path, *, source=None, overwrite: bool = True) -> tuple[Pat
         ``overwrite=False``; the folder is missing or not writable.
     """
     sources = [source] if isinstance(source, (str, os.PathLike)) else list(source or [])
-    return _check_target(path, _EXTENSIONS, "", sources, overwrite)
-
-
-def _check_target(path, formats: dict, kind: str, sources: list, overwrite: bool) -> tuple[Path, str]:
-    """The checks every output file gets (images here, videos in ``io.video``)."""
-    out = Path(os.fsdecode(path))
-    where = f"cannot write {_q(path)}"
-    fmt = formats.get(out.suffix.lower())
-    if fmt is None:
-        raise InputError(f"{where}: unknown {kind}extension {out.suffix!r}; use one of "
-                         + ", ".join(formats))
-    folder = out.parent
-    if not folder.is_dir():
-        raise InputError(f"{where}: folder {_q(folder)} does not exist" if not folder.exists()
-                         else f"{where}: {_q(folder)} is not a folder")
-    if out.is_dir():
-        raise InputError(f"{where}: is a folder")
-    if not os.access(folder, os.W_OK | os.X_OK):
-        raise InputError(f"{where}: permission denied (folder {_q(folder)} is not writable)")
-    for src in sources:
-        if _same_file(src, out):
-            raise InputError(f"{where}: output path is the input")
-    if not overwrite and out.exists():
-        raise InputError(f"{where}: file exists (pass overwrite=True to replace it)")
-    return out, fmt
+    return check_target(path, _EXTENSIONS, "", sources, overwrite)
 
 
 def write_image(path, image, *, alpha=None, bit_depth: int = 8, quality: int = 95,
@@ -264,7 +242,7 @@ def write_image(path, image, *, alpha=None, bit_depth: int = 8, quality: int = 9
         with ``overwrite=False``; the folder is missing or not writable.
     """
     out, fmt = check_output_path(path, source=source, overwrite=overwrite)
-    where = f"cannot write {_q(path)}"
+    where = f"cannot write {quote_path(path)}"
     if bit_depth not in (8, 16) or isinstance(bit_depth, bool):
         raise InputError(f"{where}: bit_depth must be 8 or 16, got {bit_depth!r}")
     if bit_depth == 16 and fmt not in ("png", "tiff"):
@@ -417,50 +395,19 @@ def _encode(img: np.ndarray, alpha, fmt: str, bit_depth: int, quality: int, wher
 
 
 def _atomic_write(out: Path, data: bytes, where: str) -> None:
-    tmp = None
-    try:  # os.open applies the umask to 0o644 (mkstemp would give 0o600)
-        name = out.parent / f".{out.name[:100]}.{secrets.token_hex(8)}.tmp"
-        fd = os.open(name, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o644)
-        tmp = name
-        with os.fdopen(fd, "wb") as f:
-            f.write(data)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, out)
-        tmp = None
+    try:
+        atomic_write_bytes(out, data)
     except PermissionError as exc:
         raise InputError(f"{where}: permission denied") from exc
     except IsADirectoryError as exc:
         raise InputError(f"{where}: is a folder") from exc
     except OSError as exc:
-        raise InputError(f"{where}: {_reason(exc)}") from exc
-    finally:
-        if tmp is not None:
-            with contextlib.suppress(OSError):
-                os.unlink(tmp)
-    try:  # make the rename itself durable; best effort, some file systems refuse
-        dfd = os.open(out.parent, os.O_RDONLY)
-    except OSError:
-        return
-    with contextlib.suppress(OSError):
-        os.fsync(dfd)
-    os.close(dfd)
+        raise InputError(f"{where}: {error_reason(exc)}") from exc
 
 
-def _same_file(a, b: Path) -> bool:
-    try:
-        return os.path.samefile(a, b) if b.exists() else Path(a).resolve() == b.resolve()
-    except (OSError, ValueError):  # a missing source is not the output
-        return False
-
-
-def _q(path) -> str:
-    """The path quoted for a one-line message."""
-    return repr(os.fsdecode(path)) if isinstance(path, (str, bytes, os.PathLike)) else repr(path)
-
-
-def _reason(exc: BaseException) -> str:
-    """A short one-line reason from an exception, lower-cased unless it starts with a name."""
-    text = exc.strerror if isinstance(exc, OSError) and exc.strerror else str(exc)
-    text = " ".join(text.split())[:150] or type(exc).__name__
-    return text[0].lower() + text[1:] if text[1:2].islower() else text
+# The private spellings of the message helpers, for the io and front-end modules that still
+# import them from here (io/video.py, io/_audio.py, io/containers.py, video/_assemble.py,
+# cli/commands.py); new code imports the public names from brushwork.io.paths.
+_q = quote_path
+_reason = error_reason
+_check_target = check_target

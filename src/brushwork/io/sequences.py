@@ -39,6 +39,7 @@ import numpy as np
 from ..errors import InputError, ParameterError
 from ..image import check_image, to_rgb
 from . import images
+from .paths import error_reason, quote_path
 
 __all__ = ["DEFAULT_FPS", "ImageSequenceReader", "ImageSequenceWriter", "FrameStore",
            "is_sequence_pattern", "frame_range", "as_fps"]
@@ -100,7 +101,7 @@ def _pattern_regex(name: str) -> re.Pattern:
 
 def _list_frames(source) -> list[Path]:
     path = Path(os.fsdecode(source))
-    where = f"cannot read {images._q(source)}"
+    where = f"cannot read {quote_path(source)}"
     if path.is_dir():
         files = sorted((p for p in path.iterdir() if p.is_file() and images.is_image_file(p)),
                        key=lambda p: _natural(p.name))
@@ -110,7 +111,7 @@ def _list_frames(source) -> list[Path]:
     if not is_sequence_pattern(path):
         raise InputError(f"{where}: not a folder or a frame pattern such as 'frames/%05d.png'")
     if not path.parent.is_dir():
-        raise InputError(f"{where}: folder {images._q(path.parent)} does not exist")
+        raise InputError(f"{where}: folder {quote_path(path.parent)} does not exist")
     regex = _pattern_regex(path.name)
     numbered = sorted((int(m.group(1)), p) for p in path.parent.iterdir()
                       if (m := regex.fullmatch(p.name)) and p.is_file())
@@ -153,7 +154,7 @@ class ImageSequenceReader:
         self.time_base = 1 / self.fps
         files = _list_frames(source)
         if self.start >= len(files):
-            raise InputError(f"cannot read {images._q(source)}: start={self.start} is past the "
+            raise InputError(f"cannot read {quote_path(source)}: start={self.start} is past the "
                              f"end ({len(files)} frames)")
         self.files = files[self.start:self.stop]
         self.frame_count = len(self.files)
@@ -166,7 +167,7 @@ class ImageSequenceReader:
     def _read(self, path: Path, shape) -> np.ndarray:
         frame = to_rgb(images.read_image(path))
         if shape is not None and frame.shape != shape:
-            raise InputError(f"cannot read {images._q(path)}: frame of {frame.shape[1]} x "
+            raise InputError(f"cannot read {quote_path(path)}: frame of {frame.shape[1]} x "
                              f"{frame.shape[0]} pixels in a sequence of {shape[1]} x {shape[0]}")
         return frame
 
@@ -212,7 +213,7 @@ class ImageSequenceWriter:
         if path.is_dir():
             path = path / "%05d.png"
         elif not is_sequence_pattern(path):
-            raise InputError(f"cannot write {images._q(target)}: not a folder or a frame "
+            raise InputError(f"cannot write {quote_path(target)}: not a folder or a frame "
                              "pattern such as 'out/%05d.png'")
         self.path = path
         self.fps = None if fps is None else as_fps(fps)
@@ -235,9 +236,9 @@ class ImageSequenceWriter:
         """Write the next frame (a contract image)."""
         out = self._name(self._number + len(self.written))
         if self.closed:
-            raise InputError(f"cannot write {images._q(out)}: the writer is closed")
+            raise InputError(f"cannot write {quote_path(out)}: the writer is closed")
         if _resolved(out) in self._sources:
-            raise InputError(f"cannot write {images._q(out)}: output path is the input")
+            raise InputError(f"cannot write {quote_path(out)}: output path is the input")
         self.written.append(images.write_image(out, frame, bit_depth=self._bit_depth))
 
     def close(self) -> None:
@@ -300,8 +301,8 @@ class FrameStore:
         try:
             self.folder = Path(tempfile.mkdtemp(prefix="brushwork-frames-", dir=dir))
         except OSError as exc:
-            raise InputError(f"cannot make a frame store in {images._q(dir or tempfile.gettempdir())}"
-                             f": {images._reason(exc)}") from exc
+            raise InputError(f"cannot make a frame store in {quote_path(dir or tempfile.gettempdir())}"
+                             f": {error_reason(exc)}") from exc
         self._count = 0
         self._finalizer = weakref.finalize(self, shutil.rmtree, self.folder, ignore_errors=True)
 
@@ -325,8 +326,8 @@ class FrameStore:
         try:
             np.save(self.folder / f"{stem}.npy", array, allow_pickle=False)
         except OSError as exc:
-            raise InputError(f"cannot write to the frame store {images._q(self.folder)}: "
-                             f"{images._reason(exc)}") from exc
+            raise InputError(f"cannot write to the frame store {quote_path(self.folder)}: "
+                             f"{error_reason(exc)}") from exc
 
     def _index(self, i: int) -> int:
         if isinstance(i, bool) or not isinstance(i, (int, np.integer)):

@@ -23,16 +23,14 @@ A StrokeSet is immutable: its arrays are read-only and every method returns a ne
 collect a layer's strokes in lists and build it once (:meth:`StrokeSet.from_lists`), or build the
 arrays directly.  :meth:`to_json`/:meth:`from_json` round-trip exactly (float32 values are written
 with the fewest decimals that read back bit for bit), so the same JSON and the same render seed
-give the same picture.  The file is written atomically (a temporary file in the same folder,
-then :func:`os.replace`) by :func:`write_text_atomic`, kept here rather than in ``brushwork.io``
-because ``io`` imports OpenCV and Pillow and the stroke room must import cheaply.
+give the same picture.  The file is written atomically by :func:`write_text_atomic`, which words the errors of
+:func:`brushwork.io.atomic.atomic_write_text` (that module imports only the standard library,
+so the stroke room still imports cheaply).
 """
 
 from __future__ import annotations
 
 import json
-import os
-import secrets
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -40,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError, ParameterError
+from ..io.atomic import atomic_write_text
 
 __all__ = ["StrokeSet", "CURVES", "write_text_atomic"]
 
@@ -417,7 +416,7 @@ def _short_floats(a: np.ndarray) -> np.ndarray:
 
 
 def write_text_atomic(path, text: str) -> Path:
-    """Write *text* (UTF-8) to *path* via a temporary file and :func:`os.replace`.
+    """Write *text* (UTF-8) to *path* atomically (:func:`brushwork.io.atomic.atomic_write_text`).
 
     Raises
     ------
@@ -429,18 +428,7 @@ def write_text_atomic(path, text: str) -> Path:
         raise InputError(f"'{out}': is a folder")
     if not out.parent.is_dir():
         raise InputError(f"'{out}': folder '{out.parent}' does not exist")
-    tmp = out.parent / f".{out.name[:100]}.{secrets.token_hex(8)}.tmp"
     try:
-        fd = os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_CLOEXEC, 0o644)
-        with os.fdopen(fd, "w", encoding="utf-8", newline="\n") as f:
-            f.write(text)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, out)
+        return atomic_write_text(out, text)
     except OSError as exc:
-        try:
-            os.unlink(tmp)
-        except OSError:
-            pass
         raise InputError(f"'{out}': cannot write ({exc.strerror or exc})") from None
-    return out
