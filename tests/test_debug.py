@@ -40,7 +40,7 @@ def test_render_kinds(kind, value):
         assert pic.min() == 0.0 and abs(pic.ravel()[np.argmin(np.abs(value))] - 0.5) < 0.1
     if kind == "scalar":
         assert pic.min() == 0 and pic.max() == 1
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="debug view kind must be one of .*'scalar'.*, got 'nope'"):
         debug.render(value, "nope")
 
 

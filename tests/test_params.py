@@ -19,7 +19,7 @@ class Demo(Params):
 def test_defaults_and_frozen():
     p = Demo()
     assert (p.radius, p.sectors, p.edges) == (6, 8, True)
-    with pytest.raises(ValidationError):
+    with pytest.raises(ValidationError, match="Instance is frozen"):
         p.radius = 3
 
 
@@ -35,7 +35,7 @@ def test_nan_and_inf_refused(value):
 
 
 def test_out_of_range_message_names_value_and_range():
-    with pytest.raises(ParameterError) as info:
+    with pytest.raises(ParameterError, match=r"invalid value 40 for 'radius'") as info:
         Demo.parse(radius=40)
     msg = str(info.value)
     assert "'radius'" in msg and "40" in msg and "[1, 32]" in msg and "\n" not in msg
@@ -56,7 +56,7 @@ def test_cli_spelling_and_replace():
     assert Demo.parse({"radius": "3"}).radius == 3  # strings from files/forms are coerced
     q = p.replace(strength=0.25)
     assert (q.radius, q.strength, p.strength) == (3, 0.25, 0.5)
-    with pytest.raises(ParameterError):
+    with pytest.raises(ParameterError, match=r"invalid value 0 for 'radius' .*allowed: \[1, 32\]"):
         p.replace(radius=0)
 
 
@@ -64,7 +64,7 @@ def test_from_call_combines_model_mapping_and_overrides():
     assert Demo.from_call(None, {"radius": 2}).radius == 2
     assert Demo.from_call(Demo(radius=3), {"edges": False}) == Demo(radius=3, edges=False)
     assert Demo.from_call({"radius": 4}, {}).radius == 4
-    with pytest.raises(ParameterError):
+    with pytest.raises(ParameterError, match="Demo: params must be Demo, a mapping or None"):
         Demo.from_call(42, {})
 
 

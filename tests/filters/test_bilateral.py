@@ -45,7 +45,7 @@ def test_matches_brute_force_reference(astronaut):
     np.testing.assert_allclose(ours, ref, atol=0.05)  # Lab units; the LUT quantizes weights
 
 
-def test_constant_image_stays_constant():
+def test_separable_lab_constant_image_stays_constant():
     lab = np.empty((16, 16, 3), np.float32)
     lab[...] = (40.0, 10.0, -5.0)
     out = xy_separable_bilateral_lab(lab, sigma_d=3, sigma_r=4.25, iterations=3)
@@ -64,7 +64,7 @@ def test_step_edge_kept_and_noise_reduced(noisy_step_edge):
     assert jump_out > 0.9 * jump_in
 
 
-def test_more_iterations_smooth_more(coffee):
+def test_separable_lab_more_iterations_smooth_more(coffee):
     lab = rgb_to_lab(coffee)
     tv = [np.abs(np.diff(xy_separable_bilateral_lab(lab, sigma_d=3, sigma_r=8, iterations=n)[..., 0],
                          axis=1)).mean() for n in (0, 1, 3)]
@@ -83,11 +83,11 @@ def test_input_untouched_and_errors(astronaut):
     before = lab.copy()
     xy_separable_bilateral_lab(lab, sigma_d=3, sigma_r=4.25, iterations=1)
     np.testing.assert_array_equal(lab, before)
-    with pytest.raises(InputError):
+    with pytest.raises(InputError, match=r"Lab image must be float \(H, W, 3\), got float32 \(96, 96\)"):
         xy_separable_bilateral_lab(lab[..., 0], sigma_d=3, sigma_r=4.25)
-    with pytest.raises(ParameterError):
+    with pytest.raises(ParameterError, match="sigma_d must be > 0, got 0"):
         gaussian_spatial_kernel(0)
-    with pytest.raises(ParameterError):
+    with pytest.raises(ParameterError, match="sigma_r must be > 0, got -1"):
         range_weight_table(-1)
 
 
@@ -379,9 +379,14 @@ def test_bad_parameters_and_inputs(astronaut):
     t = _swirl(16, 16)
     with pytest.raises(ParameterError, match="method"):
         brushwork.stylize(astronaut, "bilateral", method="median")
-    for bad in (dict(spatial_sigma=0.0), dict(range_sigma=-1.0), dict(iterations=0),
-                dict(iterations=13), dict(gradient_sigma=20.0), dict(tensor_sigma=-1.0)):
-        with pytest.raises(ParameterError):
+    for bad, allowed in ((dict(spatial_sigma=0.0), r"\[0.5, 10\]"),
+                         (dict(range_sigma=-1.0), r"\[0.5, 50\]"),
+                         (dict(iterations=0), r"\[1, 12\]"), (dict(iterations=13), r"\[1, 12\]"),
+                         (dict(gradient_sigma=20.0), r"\[0.5, 10\]"),
+                         (dict(tensor_sigma=-1.0), r"\[0, 10\]")):
+        (name, value), = bad.items()
+        with pytest.raises(ParameterError,
+                           match=rf"bilateral: invalid value {value} for '{name}' .*allowed: {allowed}"):
             brushwork.stylize(astronaut, "bilateral", **bad)
     for f in (full_bilateral_lab, lambda a, **kw: oriented_bilateral_lab(a, t, **kw),
               lambda a, **kw: flow_bilateral_lab(a, t, **kw)):
@@ -391,7 +396,8 @@ def test_bad_parameters_and_inputs(astronaut):
             f(lab, sigma_d=2.0, sigma_r=float("nan"))
         with pytest.raises(ParameterError, match="iterations"):
             f(lab, sigma_d=2.0, sigma_r=4.0, iterations=-1)
-        with pytest.raises(InputError):
+        with pytest.raises(InputError, match=r"Lab image must be a float \(3, H, W\) array, "
+                                             r"got float32 \(16, 16, 3\)"):
             f(np.moveaxis(lab, 0, 2), sigma_d=2.0, sigma_r=4.0)  # interleaved, not planar
     with pytest.raises(ParameterError, match="sigma_g"):
         flow_bilateral_lab(lab, t, sigma_d=2.0, sigma_r=4.0, sigma_g=0.0)

@@ -55,7 +55,7 @@ def test_gradient_adaptive_sharpness():
 
 def test_quantize_errors():
     L = np.zeros((4, 4), np.float32)
-    with pytest.raises(ParameterError):
+    with pytest.raises(ParameterError, match="bins must be >= 1, got 0"):
         quantize_luminance(L, bins=0, sharpness_min=1, sharpness_max=2)
-    with pytest.raises(ParameterError):
+    with pytest.raises(ParameterError, match="need 0 <= sharpness_min <= sharpness_max, got 3, 2"):
         quantize_luminance(L, bins=4, sharpness_min=3, sharpness_max=2)

@@ -374,7 +374,7 @@ def test_pixel_limit_argument_and_environment(tmp_path, monkeypatch, rgb8):
 def test_pillow_bomb_check_replaced_by_ours_and_restored(tmp_path, monkeypatch, rgb8):
     out = write_image(tmp_path / "x.png", rgb8)
     monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 100)  # Pillow alone would raise
-    with pytest.raises(Image.DecompressionBombError):
+    with pytest.raises(Image.DecompressionBombError, match="exceeds limit of 200 pixels"):
         Image.open(out)
     np.testing.assert_array_equal(read_image(out), rgb8)
     assert Image.MAX_IMAGE_PIXELS == 100

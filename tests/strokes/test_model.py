@@ -37,9 +37,9 @@ def test_from_lists_builds_parallel_arrays():
 
 def test_arrays_are_read_only():
     s = _random_set(3)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         s.radius[0] = 1.0
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         s.points[0, 0] = 1.0
 
 

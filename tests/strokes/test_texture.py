@@ -92,5 +92,5 @@ def test_bad_lighting_arguments(astronaut):
         paint_texture(astronaut, np.full_like(h, np.nan))
     with pytest.raises(ParameterError, match="shininess"):
         paint_texture(astronaut, h, shininess=0.0)
-    with pytest.raises(InputError):
+    with pytest.raises(InputError, match=r"image has shape \(96, 96\); expected \(H, W, 3\)"):
         paint_texture(astronaut[..., 0], h)  # colours are RGB

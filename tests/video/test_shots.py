@@ -85,7 +85,7 @@ def test_split_shots_gives_disk_backed_random_access(bunny, carphone, tmp_path):
         assert np.array_equal(first[i], video[i % 30])
     assert np.array_equal(second[3], video[33])
     assert sum(1 for _ in second) == 20 and first.motion(5) is None
-    with pytest.raises(IndexError):
+    with pytest.raises(IndexError, match="frame 30 out of range for 30 frames"):
         first[30]
     with first, second:
         pass

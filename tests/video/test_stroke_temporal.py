@@ -265,10 +265,10 @@ def test_a_killed_render_resumes_to_the_same_frames(bbb, tmp_path, method):
 
     def stop(done, total, label):
         if done >= 6:
-            raise Stop
+            raise Stop(f"stopped after frame {done}")
 
     out = tmp_path / "out" / "%03d.png"
-    with pytest.raises(Stop):
+    with pytest.raises(Stop, match=r"stopped after frame \d+"):
         render_video("litwinowicz", src, out, progress=stop, job_dir=tmp_path / "job", **kw)
     res = render_video("litwinowicz", src, out, resume=True, job_dir=tmp_path / "job", **kw)
     assert res.resumed_frames == 4 and res.frames == 10

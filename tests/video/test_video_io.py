@@ -324,7 +324,7 @@ def test_failed_write_leaves_no_file_and_keeps_the_old_one(tmp_path):
         with VideoWriter(out, fps=25) as w:
             w.write(img)
             w.write(img[:8, :8])
-    with pytest.raises(RuntimeError):
+    with pytest.raises(RuntimeError, match="stylizer failed"):
         with VideoWriter(out, fps=25) as w:
             w.write(img)
             raise RuntimeError("stylizer failed")
@@ -396,7 +396,7 @@ def test_frame_store_gives_frames_back_exactly(tmp_path):
     sizes = [(store.folder / f"00000{i}.frame.npy").stat().st_size - 128 for i in (0, 1)]
     assert sizes == [6 * 7 * 3, 4 * 6 * 7 * 3]  # uint8 when exact, else float32
     assert store.array(1, "extra").all() and store.array(0, "extra") is None
-    with pytest.raises(IndexError):
+    with pytest.raises(IndexError, match="frame 2 out of range for 2 frames"):
         store.frame(2)
     store.close()
     assert not store.folder.exists() and store.closed
