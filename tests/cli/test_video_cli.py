@@ -149,12 +149,12 @@ def test_video_options_on_an_image_are_refused(tmp_path, astronaut):
 
 @pytest.mark.parametrize("name", sorted(brushwork.techniques()))
 def test_video_options_do_not_collide_with_technique_parameters(name):
-    from brushwork.cli.video_commands import video_options
+    from brushwork.cli.request_options import request_options
     from brushwork.registry import get_technique
 
-    every = video_options(get_technique("abstraction")).dests
+    every = set(request_options(get_technique("abstraction")).video)
     tech = get_technique(name)
-    mine = video_options(tech).dests
+    mine = set(request_options(tech).video)
     if tech.kind == "image":
         assert mine == every  # none was left out for a name the technique uses
     assert not mine & set(tech.params.model_fields)

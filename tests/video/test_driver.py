@@ -103,7 +103,10 @@ def test_frame_count_fps_and_audio_of_the_range(bunny, tmp_path):
     assert abs(got["audio"] - 40 / 25) <= 1 / 25       # the range's audio, within one frame
     assert src["frames"] == 132 and digest(bunny) == before  # the input is untouched
     assert seen[-1][:2] == (40, 40) and "fps" in seen[-1][2] and "left" in seen[-1][2]
-    assert [d for d, _, _ in seen] == list(range(1, 41))
+    frames = [d for d, _, label in seen if label != "finding cuts"]
+    assert frames == list(range(1, 41))
+    assert [d for d, _, label in seen if label == "finding cuts"] == list(range(1, 41))
+    assert seen.index((40, 40, "finding cuts")) < len(seen) - 40  # the plan's pass comes first
     assert res.resets == [0] and res.temporal == "flow-blend"
     assert not any(p.name.endswith("brushwork-job") for p in tmp_path.iterdir())
     assert set(res.timings) >= {"decode", "flow", "stylize", "encode", "assemble"}

@@ -35,6 +35,12 @@ BIKES = clip("bikes.mp4")
 BIN = Path(sys.executable).with_name("brushwork")
 
 
+def finished(job: Path) -> list[dict]:
+    """The job folder's records of finished chunks, in order."""
+    return sorted((json.loads(p.read_text()) for p in job.glob("chunk-*.json")),
+                  key=lambda r: r["index"])
+
+
 def frames_of(path):
     with VideoReader(path) as r:
         return [f for f in r]
@@ -62,7 +68,7 @@ class Stop(Exception):
 
 def stop_after(n):
     def progress(done, total, label):
-        if done >= n:
+        if done >= n and label != "finding cuts":  # frames, not the plan's pass
             raise Stop
     return progress
 
@@ -109,7 +115,7 @@ def test_interrupted_then_resumed_equals_uninterrupted(clips, tmp_path, temporal
     with pytest.raises(Stop):
         render_video("abstraction", cut, out, progress=stop_after(25), **kw)
     assert not (out.exists() if output == "mp4" else any(out.parent.iterdir()))
-    chunks = json.loads((job / "manifest.json").read_text())["chunks"]
+    chunks = finished(job)
     assert [(c["start"], c["stop"]) for c in chunks] == [(0, 7), (7, 14), (14, 20)]
     caplog.set_level("INFO", logger="brushwork")
     res = render_video("abstraction", cut, out, resume=True, **kw)
@@ -165,11 +171,11 @@ def test_kill_and_resume_from_the_command_line(clips, tmp_path):
     args = [*exe, "-q", "run", "abstraction", str(src), str(out), "--job-dir", str(job),
             "--chunk-frames", "6", "--flow-scale", "1"]
     proc = subprocess.Popen(args, stderr=subprocess.PIPE)
-    manifest, deadline = job / "manifest.json", time.monotonic() + 240
+    deadline = time.monotonic() + 240
     try:
         while time.monotonic() < deadline and proc.poll() is None:
             try:
-                if len(json.loads(manifest.read_text())["chunks"]) >= 2:
+                if len(finished(job)) >= 2:
                     break
             except (OSError, ValueError, KeyError):
                 pass
@@ -179,7 +185,7 @@ def test_kill_and_resume_from_the_command_line(clips, tmp_path):
         proc.wait(timeout=60)
     assert proc.returncode == -signal.SIGKILL, "the render finished before it could be killed"
     assert not out.exists()
-    done = json.loads(manifest.read_text())["chunks"]
+    done = finished(job)
     assert 2 <= len(done) < 10
     r = subprocess.run(args + ["--resume"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
@@ -215,14 +221,16 @@ def test_job_folder_safety(tmp_path):
     foreign.mkdir()
     (foreign / "thesis.txt").write_text("precious")
     with pytest.raises(InputError, match="not a brushwork job"):
-        Job(foreign, {"x": 1}, resume=True)
+        Job.open(foreign, {"x": 1}, resume=True)
     assert (foreign / "thesis.txt").read_text() == "precious"
-    with Job(tmp_path / "j", {"x": 1}, resume=False):
+    with Job.open(tmp_path / "j", {"x": 1}, resume=False):
         with pytest.raises(InputError, match="another render is using it"):
-            Job(tmp_path / "j", {"x": 1}, resume=True)
+            Job.open(tmp_path / "j", {"x": 1}, resume=True)
+        with pytest.raises(InputError, match="another render is using it"):
+            Job.attach(tmp_path / "j", {"x": 1})
     (tmp_path / "file").write_text("")
     with pytest.raises(InputError, match="it is a file"):
-        Job(tmp_path / "file", {}, resume=False)
+        Job.open(tmp_path / "file", {}, resume=False)
 
 
 def test_input_fingerprint_sees_content_changes(tmp_path):

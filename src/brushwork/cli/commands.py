@@ -1,10 +1,11 @@
 """The sub-commands: ``list``, ``show``, ``run``, ``demo`` (and ``coherence``, from
-:mod:`.video_commands`).
+:mod:`.video_commands`, and ``gallery``).
 
-``run`` takes an image or a video: an input whose content is a video container (or a file
-with a video extension that is no image), a folder of frames or a frame pattern goes to the
-video driver (:func:`brushwork.video.driver.render_video`) with the video options; anything
-else is read as an image, exactly as before.  Video options given for an image are an error.
+``run`` turns its options into a :class:`~brushwork.request.RenderRequest` and hands it to
+:func:`brushwork.runner.run_file`, which renders an image or, for an input whose content is
+a video (or a folder of frames or a frame pattern), a video through the driver's steps.  No
+run logic lives here.  Video options given for an image are an error, and image-only options
+for a video.
 """
 
 from __future__ import annotations
@@ -15,59 +16,7 @@ from pathlib import Path
 import click
 
 from .main import DEFAULT_DEMO, Mode, _ProgressBar, _stderr_console, cli
-from .options import collect_overrides, guide_options, help_text, parameter_options
-
-_NO_ALPHA_FORMATS = (".jpg", ".jpeg", ".bmp")
-_VECTOR_FORMATS = {".svg": "svg", ".json": "json"}  # a stroke technique's StrokeSet itself
-
-
-def _write_strokes(strokes, output: Path, svg: dict) -> None:
-    """Write a painter's strokes as SVG (paths in painting order; *svg*: the plotter options)
-    or as StrokeSet JSON."""
-    from ..strokes import to_svg
-
-    if output.suffix.lower() == ".svg":
-        to_svg(strokes, output, **svg)
-    else:
-        strokes.to_json(output)
-
-
-def _svg_options(tech) -> list[click.Option]:
-    """Plotter options of a stroke technique's SVG output (none for filters)."""
-    if tech.kind != "strokes":
-        return []
-    return [
-        click.Option(["--plotter"], is_flag=True, default=False,
-                     help="With an .svg output: pen-plotter SVG, one group per pen colour "
-                          "(light to dark), no opacity, no background. [svg]"),
-        click.Option(["--pens"], type=click.IntRange(1, 64), default=None, metavar="N",
-                     help="With --plotter: number of pen colours fitted to the strokes "
-                          "[default: 8]. [svg]"),
-        click.Option(["--palette"], default=None, metavar="#RGB,...",
-                     help="With --plotter: the pens' colours, comma-separated #rrggbb "
-                          "(instead of fitting --pens colours). [svg]"),
-    ]
-
-
-def _svg_values(values: dict, output: Path) -> dict:
-    """The SVG options given (popped from *values*); refused unless writing a plotter SVG."""
-    plotter = values.pop("plotter", False)
-    pens, palette = values.pop("pens", None), values.pop("palette", None)
-    if (pens is not None or palette is not None) and not plotter:
-        raise click.UsageError("--pens and --palette apply with --plotter")
-    if plotter and output.suffix.lower() != ".svg":
-        raise click.UsageError("--plotter applies to an .svg output")
-    svg = {"plotter": plotter}
-    if pens is not None:
-        svg["pens"] = pens
-    if palette is not None:
-        from ..strokes.svg import _parse_color
-
-        svg["palette"] = [c.strip() for c in palette.split(",") if c.strip()]
-        for c in svg["palette"] or [palette]:  # a bad colour fails before the painting
-            _parse_color(c)
-    return svg
-
+from .options import _option, collect_overrides, guide_options, parameter_options
 
 def _registry():
     from .. import registry
@@ -106,13 +55,17 @@ def list_command() -> None:
 
 @cli.command("show")
 @click.argument("spec", metavar="NAME[:PRESET]")
-@click.option("--json", "as_json", is_flag=True, help="Print the parameters' JSON schema.")
+@click.option("--json", "as_json", is_flag=True,
+              help="Print the parameters' JSON schema (and the render request's, as 'request').")
 def show_command(spec: str, as_json: bool) -> None:
     """Every parameter of a technique (type, default, range, symbol, help) and its presets."""
     reg = _registry()
     tech, preset = reg.resolve(spec)
     if as_json:
+        from ..request import RenderRequest
+
         schema = tech.params.json_schema()
+        schema["request"] = RenderRequest.json_schema_for(tech)
         if tech.guides:
             from ..guides import GUIDES
 
@@ -191,48 +144,35 @@ class _NeedsVideo(Exception):
 
 def _technique_command(tech, preset: str | None, mode: Mode, *,
                        video: bool = True) -> click.Command:
-    from .video_commands import VideoOptions, is_video_input, run_video, video_options
+    from ..request import RenderRequest
+    from .request_options import request_options
 
     with_video = video
-    video = video_options(tech) if with_video else VideoOptions([], set(), {})
+    request_opts = request_options(tech, video=with_video)
 
-    def callback(input, output, config, seed, debug_dir, **values):
-        given = {k: values.pop(k) for k in list(values) if k in video.dests}
+    def callback(input, output, config, seed, **values):
+        from ..runner import is_video_input
+
+        given = request_opts.pop(values)
         guides = {k: values.pop(f"guide_{k}") for k in tech.guides}
-        if is_video_input(input):
-            if not with_video:
-                raise _NeedsVideo
-            if debug_dir is not None:
-                raise click.UsageError("--debug-dir is for images; it does not apply to videos")
-            used = [f"--{k}" for k, v in guides.items() if v is not None]
-            if used:
-                raise click.UsageError(f"{' and '.join(used)} guide{'s' if len(used) > 1 else ''} "
-                                       "a single picture; they do not apply to videos")
-            if values.pop("plotter", False) or {values.pop("pens", None),
-                                                 values.pop("palette", None)} - {None}:
-                raise click.UsageError("--plotter, --pens and --palette are for .svg outputs; "
-                                       "they do not apply to videos")
-            run_video(tech, preset, input, output, config, seed, values, given, video, mode)
-            return
-        video.refuse(given)
-        svg = _svg_values(values, Path(output)) if tech.kind == "strokes" else {}
-        _run(tech, preset, Path(input), Path(output), config, seed, values, mode, debug_dir,
-             guides, svg)
+        media = "video" if is_video_input(input) else "image"
+        if media == "video" and not with_video:
+            raise _NeedsVideo
+        request_opts.refuse(given, media)
+        _run(tech, preset, input, output, config, seed, values, guides, given, request_opts,
+             mode, media)
 
     params = [
         click.Argument(["input"], type=click.Path(path_type=str)),
         click.Argument(["output"], type=click.Path(path_type=str)),
         click.Option(["--config"], type=click.Path(dir_okay=False, path_type=str), default=None,
-                     help="TOML file of parameter values (top-level keys or a [params] table)."),
-        click.Option(["--seed"], type=click.IntRange(min=0), default=None,
-                     help="Seed of stochastic techniques; the same seed gives the same picture."),
-        click.Option(["--debug-dir"], type=click.Path(file_okay=False, path_type=Path), default=None,
-                     help="Also write the intermediate fields (orientation, flow, DoG response, "
-                          "quantized colour...) as numbered PNGs into this folder."),
+                     help="TOML file of the request: parameter values (top-level keys or a "
+                          "[params] table), seed, [svg], [video] (see `brushwork show NAME "
+                          "--json`)."),
+        _option(RenderRequest.info("seed")),
         *parameter_options(tech.params),
         *guide_options(tech.guides),
-        *_svg_options(tech),
-        *video.options,
+        *request_opts.options,
     ]
     doc = (f"{tech.summary}\n\nParameter layers, later wins: defaults < preset < --config < "
            "options.\n\nINPUT may also be a video, a folder of frames or a pattern such as "
@@ -243,57 +183,46 @@ def _technique_command(tech, preset: str | None, mode: Mode, *,
                                            "max_content_width": 100})
 
 
-def _run(tech, preset, input: Path, output: Path, config, seed, values, mode: Mode,
-         debug_dir: Path | None = None, guides: dict | None = None,
-         svg: dict | None = None) -> None:
-    from contextlib import nullcontext
+def _run(tech, preset, input: str, output: str, config, seed, values, guides, given,
+         request_opts, mode: Mode, media: str) -> None:
+    """Make the request from the options given and run it (:func:`brushwork.runner.run_file`)."""
+    from ..request import RenderRequest, RunOptions, load_request_config
+    from ..runner import run_file
 
-    from .. import debug
-    from ..io import images
-    from ..progress import reporting
-
-    layers = []
-    if config:
-        layers.append(_registry().load_config(config))
-    layers.append(collect_overrides(tech.params, values))
-    params = tech.resolve(preset, *layers)           # bad parameters fail before any I/O
-    vector = output.suffix.lower() in _VECTOR_FORMATS
-    if vector and tech.kind != "strokes":
-        from ..errors import InputError
-
-        raise InputError(f"cannot write '{output}': {tech.name} makes images, only stroke "
-                         "techniques write .svg or .json; use .png, .jpg, .tif, .webp or .bmp")
-    if vector:                                       # so does an unwritable output
-        images._check_target(output, _VECTOR_FORMATS, "", [input], True)
-    else:
-        images.check_output_path(output, source=input)
-    if debug_dir is not None:
-        _make_folder(debug_dir)
-    from ..guides import read_guide
-
-    image, alpha = images.read_image(input, with_alpha=True)
-    given = {k: read_guide(k, v, image.shape[:2]) for k, v in (guides or {}).items()
-             if v is not None}
+    video = method = None
+    if media == "video":
+        video = request_opts.video_request(given["video"], given["video"].get("temporal"))
+        method = video.pop("__method__", None)
+    spec = tech.name + (f":{preset}" if preset else "")
+    layers = load_request_config(config) if config else None
+    if method is not None:  # a method's options for another method: say which applies
+        chosen = RenderRequest.build(spec, config=layers, video={
+            k: v for k, v in video.items() if k != "temporal_params"}).video.temporal
+        if chosen != method:
+            raise click.UsageError(f"--{method}-* options apply to --temporal {method}, not "
+                                   f"{chosen}")
+    request = RenderRequest.build(
+        spec, collect_overrides(tech.params, values), seed=seed,
+        guides={k: v for k, v in guides.items() if v is not None}, svg=given["svg"] or None,
+        video=video, config=layers)
+    options = RunOptions.parse(given["run"])
     bar = _ProgressBar(mode.quiet)
-    views = nullcontext()
-    if debug_dir is not None:
-        views = debug.collecting(lambda name, pic: images.write_image(debug_dir / f"{name}.png", pic))
     try:
-        with reporting(bar), views:
-            work = tech.paint if vector else tech.run
-            result = work(image, params, seed=seed, **given)
+        result = run_file(request, input, output, options=options, progress=bar)
     finally:
         bar.close()
-    if vector:
-        _write_strokes(result, output, svg or {})
-        if not mode.quiet:
-            _stderr_console().print(f"wrote {output} ({len(result)} strokes)", style="dim", highlight=False)
+    if mode.quiet:
         return
-    if output.suffix.lower() in _NO_ALPHA_FORMATS:
-        alpha = None
-    images.write_image(output, result, alpha=alpha, source=input)
-    if not mode.quiet:
-        _stderr_console().print(f"wrote {output}", style="dim", highlight=False)
+    if media == "video":
+        shots = len(result.resets)
+        note = (f"wrote {result.output} ({result.frames} frames at {float(result.fps):g} fps, "
+                f"{shots} shot{'s' if shots != 1 else ''}, {result.temporal}, "
+                f"{result.frames / max(result.seconds, 1e-9):.1f} fps)")
+    elif result.strokes is not None:
+        note = f"wrote {result.output} ({result.strokes} strokes)"
+    else:
+        note = f"wrote {result.output}"
+    _stderr_console().print(note, style="dim", highlight=False, soft_wrap=True)
 
 
 @cli.command("demo")
@@ -332,13 +261,9 @@ def demo_command(mode: Mode, spec: str, out_dir: Path, seed: int) -> None:
 
 
 def _make_folder(folder: Path) -> None:
-    """Create an output folder (and its parents) or fail with one line."""
-    from ..errors import InputError
+    from ..runner import make_folder
 
-    try:
-        folder.mkdir(parents=True, exist_ok=True)
-    except OSError as exc:
-        raise InputError(f"cannot create folder '{folder}': {exc.strerror or exc}") from None
+    make_folder(folder)
 
 
 from . import video_commands  # noqa: E402,F401  (registers `brushwork coherence`)

@@ -1,10 +1,10 @@
-"""The driver's two helper threads: frames, cuts and motion ahead of the stylizer; encoding
-behind it.  And the driver's motion at a reduced scale.
+"""The driver's two helper threads: frames and motion ahead of the stylizer; encoding behind
+it.  And the driver's motion at a reduced scale.
 
 Decoding (PyAV), optical flow (OpenCV) and encoding (x264) release the GIL, so they overlap
 with the stylizer on the main thread.  Everything stays in order and deterministic: the
-scene-cut detector sees every frame in order in the reading thread, motion is a pure function
-of two frames, and the writer writes frames in the order they were given.  Errors in either
+scene cuts are known from the plan, motion is a pure function of two frames, and the writer
+writes frames in the order they were given.  Errors in either
 thread are raised on the main thread.
 """
 
@@ -29,15 +29,16 @@ class _Failed:
 
 
 class Prefetch:
-    """Iterate ``(frame, snapshot, cut, motion)`` computed in a thread, *depth* frames ahead.
+    """Iterate ``(frame, motion)`` computed in a thread, *depth* frames ahead.
 
-    *snapshot* is ``snap(detector)`` taken before the detector saw the frame; *motion* is
-    ``motion_fn(prev, frame)`` unless the frame starts a shot (or *motion_fn* is None).
+    *motion* is ``motion_fn(prev, frame)`` unless the frame starts a shot (its index in the
+    reader is in *starts*) or *motion_fn* is None; *prev* is the frame before the reader's
+    first (None at a shot's start).
     """
 
-    def __init__(self, reader, detector, prev, motion_fn, snap, timings: dict, depth: int = 3):
-        self._reader, self._detector, self._prev = reader, detector, prev
-        self._motion, self._snap, self._timings = motion_fn, snap, timings
+    def __init__(self, reader, prev, motion_fn, starts, timings: dict, depth: int = 3):
+        self._reader, self._prev, self._starts = reader, prev, frozenset(starts)
+        self._motion, self._timings = motion_fn, timings
         self._queue: queue.Queue = queue.Queue(maxsize=depth)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="brushwork-frames", daemon=True)
@@ -46,24 +47,20 @@ class Prefetch:
     def _run(self) -> None:
         t = self._timings
         try:
-            frames, prev = iter(self._reader), self._prev
+            frames, prev, i = iter(self._reader), self._prev, 0
             while not self._stop.is_set():
                 tick = time.perf_counter()
                 frame = next(frames, None)
                 t["decode"] += time.perf_counter() - tick
                 if frame is None:
                     break
-                snap = self._snap(self._detector)
-                tick = time.perf_counter()
-                cut = self._detector.update(frame)
-                t["cuts"] += time.perf_counter() - tick
                 motion = None
-                if prev is not None and not cut and self._motion is not None:
+                if prev is not None and i not in self._starts and self._motion is not None:
                     tick = time.perf_counter()
                     motion = self._motion(prev, frame)
                     t["flow"] += time.perf_counter() - tick
-                self._put((frame, snap, cut, motion))
-                prev = frame
+                self._put((frame, motion))
+                prev, i = frame, i + 1
             self._put(_END)
         except BaseException as exc:  # raised again on the main thread
             self._put(_Failed(exc))

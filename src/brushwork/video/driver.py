@@ -1,33 +1,46 @@
 """The video driver: a technique over real footage, coherent, resumable, with its audio.
 
-::
+It runs in three public steps, which the command line, the batch runner, a cluster executor
+and the studio share::
 
-    reader -> scene cuts -> motion on the original frames -> stylizer.reset / step
-           -> chunks in a job folder (atomic, with the state after each) -> output + audio
+    plan(request, input, output)     probe the input, find every scene cut (one cheap pass),
+                                     cut the range into shots and the shots into chunks; the
+                                     plan is stored in the job folder (:mod:`.jobs`)
+    render_shot(plan, shot)          one shot's frames: motion on the original frames ->
+                                     stylizer.reset / step -> chunk files (atomic, each with
+                                     the state after it); any shot, in any order, in any
+                                     process, gives the frames a sequential render gives
+    assemble(plan)                   the chunks into the output, with the input's audio
 
-:func:`render_video` owns everything a stylizer must not do: reading and writing files, the
-optical flow (estimated once per frame pair on the *original* frames), scene cuts (the
-stylizer is reset at each), progress, and resume (:mod:`.jobs`).
+:func:`render` does all three in one process (what ``brushwork run`` does), reading the input
+once for the cuts and once for the frames.  :func:`render_video` is the same with the request
+given as keyword arguments.
 
-Chunks
-    Frames are written in chunks of ``chunk_frames`` frames, and a scene cut always starts a
-    new chunk (a shot is the natural unit of work).  Each chunk is its own H.264 file (or a
-    folder of PNGs for image-sequence outputs); the state after its last frame (the
-    stylizer's, the previous original frame and the scene-cut detector's) is saved with it, so
+The driver owns everything a stylizer must not do: reading and writing files, the optical
+flow (estimated once per frame pair on the *original* frames), scene cuts (each shot starts
+with a fresh stylizer's ``reset``), progress, and resume.
+
+Shots and chunks
+    The scene-cut detector (:class:`~brushwork.video.shots.SceneCutDetector`) is causal, so
+    the cuts the plan's pass finds are those a streaming render would find.  A shot is
+    stylized by a stylizer made for it (``first_index`` = the shot's first frame in the
+    input): shots do not depend on each other.  Frames are written in chunks of
+    ``chunk_frames`` frames counted from the shot's start.  Each chunk is its own H.264 file
+    (or a folder of PNGs for image-sequence outputs); the state after its last frame (the
+    stylizer's and the previous original frame) is saved with it unless it ends the shot, so
     a render killed at any point and run again with ``resume=True`` continues after the last
-    finished chunk and produces the same frames as one that never stopped.
+    finished chunk of each shot and produces the same frames as one that never stopped.
 Output
-    Only when every frame is done is the output made: the chunks' H.264 packets are copied
+    Only when every chunk is done is the output made: the chunks' H.264 packets are copied
     one after the other into one MP4/MOV (no re-encoding; each chunk starts with a keyframe)
-    with the input's audio of the frame range interleaved (copied where MP4 carries its codec,
-    else AAC), written to a hidden temporary file and renamed, so the output path never holds
-    a partial file.  The frame count and frame rate are the input's range.  The job folder is
-    removed afterwards.
-
+    with the input's audio of the frame range interleaved (:mod:`brushwork.io.muxing`),
+    written to a hidden temporary file and renamed, so the output path never holds a partial
+    file.  The frame count and frame rate are the input's range.  The job folder is removed
+    afterwards.
 Threads
-    Decoding, scene cuts and motion run in a thread ahead of the stylizer, encoding in one
-    behind it (:mod:`._pipeline`); the frames do not depend on it.  Motion at ``flow_scale``
-    below 1 is estimated, masks included, on shrunk frames (:class:`._pipeline.CoarseMotion`).
+    Decoding and motion run in a thread ahead of the stylizer, encoding in one behind it
+    (:mod:`._pipeline`); the frames do not depend on it.  Motion at ``flow_scale`` below 1 is
+    estimated, masks included, on shrunk frames (:class:`._pipeline.CoarseMotion`).
 Repeatability
     The frames a resumed render writes are bit for bit those of an uninterrupted one (the
     tests compare them as PNG frames).  After H.264 encoding they are equal exactly when the
@@ -36,8 +49,9 @@ Repeatability
     renders of a 240 x 136 clip differed in one chunk from identical frames, as if x264 read
     uninitialized padding; also with one encoder thread).
 
-Progress goes through :func:`brushwork.progress.report` (frames done / total, frames per
-second and time left in the label); reports of the technique itself are muted.
+Progress goes through :func:`brushwork.progress.report`: the cut pass as "finding cuts", then
+frames done / total with frames per second and time left in the label; reports of the
+technique itself are muted.
 """
 
 from __future__ import annotations
@@ -52,35 +66,82 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ParameterError
-from ..io.encoding import DEFAULT_CRF, DEFAULT_PRESET, X264_PRESETS
-from ..params import Params, param
-from .motion import FlowMethod
-from .shots import SceneCutDetector, SceneCutParams
-from .temporal import Stylizer, default_temporal, frame_seed, get_temporal
+from ..errors import InputError, ParameterError
+from ..params import Params
+from ..request import DriverParams, RenderRequest
+from .temporal import Stylizer
 
-__all__ = ["DriverParams", "RenderResult", "render_video"]
+__all__ = ["DriverParams", "Plan", "ShotPlan", "RenderResult", "plan", "render_shot",
+           "assemble", "render", "render_video"]
 
 
 log = logging.getLogger("brushwork")
 
 
-class DriverParams(Params):
-    """How the driver estimates motion and cuts work into chunks."""
+@dataclass(frozen=True)
+class ShotPlan:
+    """One shot of a plan: frames *start* .. *stop* - 1 of the range, in *chunks*
+    (``(index, start, stop)`` each, *index* counting over the whole render)."""
 
-    optical_flow: FlowMethod = param(
-        "dis", "Optical flow on the original frames: DIS (medium preset), dis-fast (DIS's fast "
-        "preset: about 3x faster, less coherent) or Farneback.")
-    flow_scale: float = param(0.5, "Estimate the flow on frames resized by this factor (0.5 is "
-                              "about 3x faster than 1).", gt=0.0, le=1.0)
-    chunk_frames: int = param(100, "Frames per chunk of the job folder: a killed render "
-                              "resumes after the last finished chunk.", ge=1, le=100_000,
-                              unit="frames")
+    index: int
+    start: int
+    stop: int
+    chunks: tuple[tuple[int, int, int], ...]
+
+    @property
+    def frames(self) -> int:
+        return self.stop - self.start
+
+
+@dataclass(frozen=True)
+class Plan:
+    """What :func:`plan` found; plain values, so it can be sent to another process.
+
+    Attributes
+    ----------
+    request : RenderRequest
+    input, output, job_dir : str
+    output_kind : {"video", "frames"}
+    range_start, range_stop : int
+        The input's frame range (absolute; *range_stop* excluded).
+    fps : fractions.Fraction
+    cuts : tuple of int
+        Range-relative frames that start a new shot (0 is not listed).
+    shots : tuple of ShotPlan
+    audio : dict
+        ``path``, ``has_audio``, ``start`` (the range's first frame) and ``time_range``.
+    identity : dict
+        What the job folder's frames depend on.
+    """
+
+    request: RenderRequest
+    input: str
+    output: str
+    output_kind: str
+    job_dir: str
+    range_start: int
+    range_stop: int
+    fps: Fraction
+    cuts: tuple[int, ...]
+    shots: tuple[ShotPlan, ...]
+    audio: dict
+    identity: dict
+
+    @property
+    def frames(self) -> int:
+        return self.range_stop - self.range_start
+
+    def shot_of(self, frame: int) -> ShotPlan:
+        """The shot holding range-relative *frame*."""
+        for s in self.shots:
+            if s.start <= frame < s.stop:
+                return s
+        raise IndexError(frame)
 
 
 @dataclass
 class RenderResult:
-    """What :func:`render_video` did.
+    """What a render did.
 
     Attributes
     ----------
@@ -92,16 +153,19 @@ class RenderResult:
     temporal : str
         The temporal method used.
     resets : list of int
-        Frames (counted from the range's start) where the stylizer was reset: 0 and each cut.
+        Frames (counted from the range's start) where a shot started: 0 and each cut.
     resumed_frames : int
         Frames taken from the job folder instead of being rendered again.
     seconds : float
         Wall time of the call.
     timings : dict of str to float
-        Busy seconds of each stage: decode, cuts and flow (one thread, ahead of the stylizer),
-        stylize (the main thread), wait (the main thread waiting for frames: above 0, decoding
-        or flow is the bottleneck), encode (a thread behind), state (saving chunks' states),
-        assemble.  Stages overlap, so they add up to more than ``seconds``.
+        Busy seconds of each stage: cuts (the plan's pass), decode and flow (one thread,
+        ahead of the stylizer), stylize (the main thread), wait (the main thread waiting for
+        frames: above 0, decoding or flow is the bottleneck), encode (a thread behind), state
+        (saving chunks' states), assemble.  Stages overlap, so they add up to more than
+        ``seconds``.
+    request : dict
+        The render request's canonical dump.
     """
 
     output: Path
@@ -112,17 +176,18 @@ class RenderResult:
     resumed_frames: int = 0
     seconds: float = 0.0
     timings: dict[str, float] = field(default_factory=dict)
+    request: dict = field(default_factory=dict)
+
+    def report(self) -> dict[str, Any]:
+        """The render report: JSON values."""
+        return {"output": str(self.output), "frames": self.frames, "fps": str(self.fps),
+                "temporal": self.temporal, "shots": len(self.resets), "resets": self.resets,
+                "resumed_frames": self.resumed_frames, "seconds": round(self.seconds, 3),
+                "timings": {k: round(v, 3) for k, v in self.timings.items()},
+                "request": self.request}
 
 
-def _technique(spec):
-    from .. import registry
-
-    if isinstance(spec, str):
-        return registry.resolve(spec)
-    if isinstance(spec, registry.Technique):
-        return spec, None
-    raise ParameterError(f"technique must be a name such as 'abstraction:toon' or a Technique, "
-                         f"got {type(spec).__name__}")
+_STAGES = ("decode", "cuts", "flow", "wait", "stylize", "encode", "state", "assemble")
 
 
 def _output_kind(output, source) -> str:
@@ -139,27 +204,6 @@ def _output_kind(output, source) -> str:
     return "video"
 
 
-def _snapshot(det: SceneCutDetector) -> dict[str, Any]:
-    """The detector's state before its next update, in constant time (lists only grow)."""
-    return {"n_scores": len(det.scores), "n_cuts": len(det.cuts), "prev": det._prev,
-            "shot_start": det._shot_start, "count": det._count, "det": det}
-
-
-def _detector_state(snap: dict[str, Any]) -> dict[str, Any]:
-    det = snap["det"]
-    prev = snap["prev"]
-    return {"scores": np.asarray(det.scores[:snap["n_scores"]], np.float64),
-            "cuts": list(det.cuts[:snap["n_cuts"]]), "shot_start": snap["shot_start"],
-            "count": snap["count"], "prev": None if prev is None else list(prev)}
-
-
-def _restore_detector(det: SceneCutDetector, state: dict[str, Any]) -> None:
-    det.scores = [float(x) for x in state["scores"]]
-    det.cuts = [int(c) for c in state["cuts"]]
-    det._shot_start, det._count = int(state["shot_start"]), int(state["count"])
-    det._prev = None if state["prev"] is None else tuple(state["prev"])
-
-
 def _eta(seconds: float) -> str:
     s = int(round(seconds))
     if s >= 3600:
@@ -167,22 +211,267 @@ def _eta(seconds: float) -> str:
     return f"{s // 60}:{s % 60:02d}"
 
 
-def render_video(technique, input, output, *, params=None, temporal=None, temporal_params=None,
-                 seed: int | None = None, start: int | None = None, stop: int | None = None,
-                 crf: int = DEFAULT_CRF, preset: str = DEFAULT_PRESET, fps=None, job_dir=None,
-                 resume: bool = False, progress=None, driver=None, cuts=None) -> RenderResult:
-    """Stylize a video (or image sequence) with a technique and a temporal method.
+def plan(request: RenderRequest, input, output, *, job_dir=None, resume: bool = False,
+         progress=None) -> Plan:
+    """Probe the input, find every scene cut, and store the plan in the job folder.
 
     Parameters
     ----------
-    technique : str or Technique
-        ``"name[:preset]"`` or a registered :class:`~brushwork.registry.Technique`.
+    request : RenderRequest
+        A video request (an image request gets the video defaults).
     input : path
         A video file (any container PyAV reads, sniffed by content), a folder of frames or a
         frame pattern such as ``frames/%05d.png``.
     output : path
         ``.mp4``/``.m4v``/``.mov`` (H.264 with the input's audio), or an existing folder or a
         frame pattern (PNG frames).
+    job_dir : path, optional
+        The job folder (default: hidden next to the output,
+        :func:`~brushwork.video.jobs.default_job_dir`).
+    resume : bool
+        Keep the folder's finished chunks if it holds the same render; else start over.
+    progress : callable, optional
+        ``progress(done, total, label)`` during the cut pass.
+
+    Returns
+    -------
+    Plan
+        Give it to :func:`render_shot` (any shot, any process) and then :func:`assemble`.
+
+    Raises
+    ------
+    InputError
+        Unreadable input, unwritable output or job folder (before the folder is made).
+    ParameterError
+        A request that is not valid.
+    """
+    from contextlib import nullcontext
+
+    from ..progress import reporting
+
+    ctx = reporting(progress) if progress is not None else nullcontext()
+    with ctx:
+        result, job = _plan(request, input, output, job_dir, resume, None,
+                            dict.fromkeys(_STAGES, 0.0))
+    job.close()
+    return result
+
+
+def _plan(request, input, output, job_dir, resume, custom, timings):
+    """:func:`plan`, keeping the job folder locked exclusively: ``(Plan, Job)``."""
+    import av
+
+    from .. import __version__
+    from ..io.video import open_reader
+    from .jobs import Job, default_job_dir, input_fingerprint
+
+    if not isinstance(request, RenderRequest):
+        raise ParameterError(f"request must be a RenderRequest, got {type(request).__name__}")
+    req = request.for_video()
+    v = req.video
+    out_kind = _output_kind(output, input)
+    out_path = Path(os.fsdecode(output))
+    identity = req.identity()
+    if custom is not None:
+        identity["video"]["temporal"] = f"custom:{type(custom).__qualname__}"
+    reader = open_reader(input, start=v.start, stop=v.stop, fps=v.fps)
+    try:
+        has_audio = bool(getattr(reader, "has_audio", False))
+        audio = {"path": os.fspath(reader.path), "has_audio": has_audio, "start": reader.start,
+                 "time_range": list(reader.time_range()) if has_audio else [0.0, None]}
+        identity.update({"input": input_fingerprint(reader), "range": [reader.start, reader.stop],
+                         "fps": str(reader.fps), "output": out_kind, "brushwork": __version__,
+                         "pyav": av.__version__})
+        folder = Path(os.fsdecode(job_dir)) if job_dir is not None else default_job_dir(out_path)
+        job = Job.open(folder, identity, resume=resume, video=out_kind == "video")
+        try:
+            if job.plan is None:
+                tick = time.perf_counter()
+                cuts, frames = _find_cuts(reader, v.cuts)
+                timings["cuts"] += time.perf_counter() - tick
+                job.set_plan({"frames": frames, "cuts": cuts})
+            frames, cuts = int(job.plan["frames"]), tuple(int(c) for c in job.plan["cuts"])
+        except BaseException:
+            job.close()
+            raise
+        fps, start = reader.fps, reader.start
+    finally:
+        reader.close()
+    shots = _shots(cuts, frames, v.driver.chunk_frames)
+    result = Plan(req, os.fsdecode(input), os.fsdecode(output), out_kind, os.fspath(folder),
+                  start, start + frames, Fraction(fps), cuts, shots, audio, job.identity)
+    return result, job
+
+
+def _find_cuts(reader, params) -> tuple[list[int], int]:
+    """The plan's pass over the frames: the cuts the causal detector finds, and the count."""
+    from ..progress import report
+    from .shots import SceneCutDetector
+
+    detector, n, total = SceneCutDetector(params), 0, reader.frame_count or 0
+    for frame in reader:
+        detector.update(frame)
+        n += 1
+        report(n, total, "finding cuts")
+    return list(detector.cuts), n
+
+
+def _shots(cuts, frames: int, chunk_frames: int) -> tuple[ShotPlan, ...]:
+    from .shots import shot_ranges
+
+    shots, index = [], 0
+    for n, (a, b) in enumerate(shot_ranges(cuts, frames)):
+        chunks = []
+        for c in range(a, b, chunk_frames):
+            chunks.append((index, c, min(c + chunk_frames, b)))
+            index += 1
+        shots.append(ShotPlan(n, a, b, tuple(chunks)))
+    return tuple(shots)
+
+
+def render_shot(plan: Plan, shot: int, *, progress=None, stylizer: Stylizer | None = None,
+                timings: dict | None = None) -> list[Path]:
+    """Render shot number *shot* of *plan* into its chunk files (those not finished yet).
+
+    Any shot may be rendered alone, in any order and in another process (the job folder's
+    locks keep two renderers off one shot); its frames are those a sequential render makes.
+    *stylizer* is a ready object to use instead of the request's temporal method.
+
+    Returns
+    -------
+    list of pathlib.Path
+        The shot's chunk files, in order.
+    """
+    from contextlib import nullcontext
+
+    from ..progress import reporting
+    from .jobs import Job
+
+    if not 0 <= shot < len(plan.shots):
+        raise ParameterError(f"shot must be in 0..{len(plan.shots) - 1}, got {shot!r}")
+    timings = dict.fromkeys(_STAGES, 0.0) if timings is None else timings
+    job = Job.attach(plan.job_dir, plan.identity, video=plan.output_kind == "video")
+    try:
+        ctx = reporting(progress) if progress is not None else nullcontext()
+        with ctx:
+            _render_shots(plan, job, [plan.shots[shot]], stylizer, timings,
+                          _Counter(0, plan.shots[shot].frames))
+        return [p for p, _ in job.files([c[0] for c in plan.shots[shot].chunks])]
+    finally:
+        job.close()
+
+
+def assemble(plan: Plan, *, keep_job: bool = False) -> RenderResult:
+    """Join the finished chunks of every shot into the output, with the input's audio, then
+    remove the job folder (unless *keep_job*).
+
+    Raises
+    ------
+    InputError
+        A shot is not rendered yet (its number is named), or the output cannot be written.
+    """
+    from .jobs import Job
+
+    t_call = time.perf_counter()
+    job = Job.attach(plan.job_dir, plan.identity, video=plan.output_kind == "video",
+                     exclusive=True)
+    try:
+        done = job.records()
+        missing = [s.index for s in plan.shots if any(c[0] not in done for c in s.chunks)]
+        if missing:
+            raise InputError(f"cannot assemble {plan.output!r}: shot"
+                             f"{'s' if len(missing) > 1 else ''} "
+                             f"{', '.join(map(str, missing[:10]))}{'...' if len(missing) > 10 else ''}"
+                             f" of {len(plan.shots)} not rendered yet")
+        files = job.files([c[0] for s in plan.shots for c in s.chunks])
+        _assemble(files, plan)
+    except BaseException:
+        job.close()
+        raise
+    if keep_job:
+        job.close()
+    else:
+        job.remove()
+    timings = dict.fromkeys(_STAGES, 0.0)
+    timings["assemble"] = time.perf_counter() - t_call
+    temporal = plan.identity["video"]["temporal"]
+    return RenderResult(Path(plan.output), plan.frames, plan.fps, temporal,
+                        [s.start for s in plan.shots], 0, time.perf_counter() - t_call, timings,
+                        plan.request.dump())
+
+
+def render(request: RenderRequest, input, output, *, job_dir=None, resume: bool = False,
+           progress=None, stylizer: Stylizer | None = None) -> RenderResult:
+    """Plan, render every shot and assemble, in this process (what ``brushwork run`` does).
+
+    Parameters are those of :func:`plan`; *progress* also gets the frames
+    (``progress(done, total, label)``, also any callback installed with
+    :func:`brushwork.progress.reporting`); *stylizer* is a ready object to use instead of
+    the request's temporal method.
+
+    Returns
+    -------
+    RenderResult
+
+    Raises
+    ------
+    InputError
+        Unreadable input, unwritable output or job folder, a technique that gives no image.
+    ParameterError
+        Bad request (before any work).
+    """
+    from contextlib import nullcontext
+
+    from ..progress import reporting
+
+    t_call = time.perf_counter()
+    timings = dict.fromkeys(_STAGES, 0.0)
+    ctx = reporting(progress) if progress is not None else nullcontext()
+    with ctx:
+        p, job = _plan(request, input, output, job_dir, resume, stylizer, timings)
+        try:
+            done = job.records()
+            resumed = sum(r["stop"] - r["start"] for r in done.values())
+            if resumed:
+                prefix = 0
+                for s in p.shots:
+                    for index, _, stop in s.chunks:
+                        if index not in done:
+                            break
+                        prefix = stop
+                    else:
+                        continue
+                    break
+                log.info("resuming after frame %d (%d frames done)", p.range_start + prefix - 1,
+                         resumed)
+            job.share()
+            _render_shots(p, job, p.shots, stylizer, timings, _Counter(resumed, p.frames))
+        except BaseException:
+            job.close()
+            if job.records():
+                log.info("the finished frames are kept in %s: run the same command with "
+                         "--resume to continue", job.folder)
+            raise
+        job.close()
+        result = assemble(p)
+    timings["assemble"] = result.timings["assemble"]
+    result.timings, result.resumed_frames = timings, resumed
+    result.seconds = time.perf_counter() - t_call
+    return result
+
+
+def render_video(technique, input, output, *, params=None, temporal=None, temporal_params=None,
+                 seed: int | None = None, start: int | None = None, stop: int | None = None,
+                 crf: int | None = None, preset: str | None = None, fps=None, job_dir=None,
+                 resume: bool = False, progress=None, driver=None, cuts=None) -> RenderResult:
+    """Stylize a video (or image sequence): :func:`render` with the request as keywords.
+
+    Parameters
+    ----------
+    technique : str or Technique
+        ``"name[:preset]"`` or a registered :class:`~brushwork.registry.Technique`.
+    input, output, job_dir, resume, progress
+        As for :func:`plan` and :func:`render`.
     params : Params, mapping or None
         The technique's parameters (a mapping is layered over the preset).
     temporal : str or Stylizer, optional
@@ -198,14 +487,6 @@ def render_video(technique, input, output, *, params=None, temporal=None, tempor
         x264 constant rate factor (0-51) and speed preset of the output.
     fps : number, optional
         Frame rate of an image-sequence input (default 25).
-    job_dir : path, optional
-        The job folder (default: hidden next to the output, see
-        :func:`~brushwork.video.jobs.default_job_dir`).
-    resume : bool
-        Continue a killed render of the same job (same input, parameters and settings).
-    progress : callable, optional
-        ``progress(done, total, label)``; also any callback installed with
-        :func:`brushwork.progress.reporting` gets the driver's reports.
     driver : DriverParams or mapping, optional
         Flow method and scale, chunk length.
     cuts : SceneCutParams or mapping, optional
@@ -214,144 +495,139 @@ def render_video(technique, input, output, *, params=None, temporal=None, tempor
     Returns
     -------
     RenderResult
-
-    Raises
-    ------
-    InputError
-        Unreadable input, unwritable output or job folder, a technique that gives no image.
-    ParameterError
-        Unknown technique, temporal method or bad parameter (all before any work).
     """
-    from contextlib import nullcontext
+    from .. import registry
 
-    from .. import __version__
+    custom = temporal if temporal is not None and not isinstance(temporal, str) else None
+    if custom is not None and not isinstance(custom, Stylizer):
+        raise ParameterError(f"temporal must be a method name or a stylizer, got "
+                             f"{type(temporal).__name__}")
+    if isinstance(technique, registry.Technique):
+        technique = technique.name
+    elif not isinstance(technique, str):
+        raise ParameterError(f"technique must be a name such as 'abstraction:toon' or a "
+                             f"Technique, got {type(technique).__name__}")
+    encoder = {k: v for k, v in (("crf", crf), ("preset", preset)) if v is not None}
+    video = {"temporal": None if custom is not None else temporal, "start": start, "stop": stop,
+             "fps": None if fps is None else float(fps), "encoder": encoder,
+             "driver": driver or {}, "cuts": cuts or {}}
+    if temporal_params is not None:
+        video["temporal_params"] = temporal_params.model_dump() \
+            if isinstance(temporal_params, Params) else temporal_params
+    request = RenderRequest.build(technique, params, seed=seed, video=video)
+    return render(request, input, output, job_dir=job_dir, resume=resume, progress=progress,
+                  stylizer=custom)
+
+
+class _Counter:
+    """Frames done of a total, and the rate of this call's frames (for the progress label)."""
+
+    def __init__(self, done: int, total: int):
+        self.done, self.total, self.mine, self.t0 = done, total, 0, time.perf_counter()
+
+    def tick(self, label: str) -> None:
+        from ..progress import report
+
+        self.done, self.mine = self.done + 1, self.mine + 1
+        rate = self.mine / max(time.perf_counter() - self.t0, 1e-9)
+        eta = f", {_eta((self.total - self.done) / rate)} left" if self.total else ""
+        report(self.done, self.total, f"{label} {rate:.1f} fps{eta}")
+
+
+def _render_shots(plan: Plan, job, shots, custom, timings, counter: _Counter) -> None:
+    """Render the unfinished chunks of *shots* (in order), one reader per run of
+    contiguous work, each shot locked for this process while it is rendered."""
     from ..io.video import open_reader
+
+    done = job.records()
+    work = []  # (shot, chunks left, state to resume from or None)
+    for s in shots:
+        left = [c for c in s.chunks if c[0] not in done]
+        if not left:
+            continue
+        first = s.chunks.index(left[0])
+        if first and not job.has_state(s.chunks[first - 1][0]):
+            first = 0  # no state to continue from: the shot starts over
+        left = list(s.chunks[first:])  # finished chunks after a gap are redone, in order
+        work.append((s, left, s.chunks[first - 1][0] if first else None))
+    segments: list[list] = []
+    for item in work:
+        if segments and segments[-1][-1][1][-1][2] == item[1][0][1] and item[2] is None:
+            segments[-1].append(item)
+        else:
+            segments.append([item])
+    v = plan.request.video
+    for seg in segments:
+        begin, end = seg[0][1][0][1], seg[-1][1][-1][2]
+        reader = open_reader(plan.input, start=plan.range_start + begin,
+                             stop=plan.range_start + end, fps=v.fps)
+        try:
+            _segment(plan, job, seg, reader, begin, custom, timings, counter)
+        finally:
+            reader.close()
+
+
+def _segment(plan, job, items, reader, begin, custom, timings, counter) -> None:
+    """The frame loop over contiguous shots: motion (a thread ahead), stylizer, chunks
+    (encoded behind), each committed with the state after it."""
     from ..progress import reporting
-    from .jobs import Job, default_job_dir, input_fingerprint
-
-    t_call = time.perf_counter()
-    tech, preset_name = _technique(technique)
-    p = params if isinstance(params, tech.params) else tech.resolve(preset_name, params)
-    seed = 0 if seed is None else seed
-    frame_seed(seed, 0)  # validates
-    if isinstance(crf, bool) or not isinstance(crf, (int, np.integer)) or not 0 <= crf <= 51:
-        raise ParameterError(f"crf must be an integer in 0..51, got {crf!r}")
-    if preset not in X264_PRESETS:
-        raise ParameterError(f"preset must be one of {', '.join(X264_PRESETS)}; got {preset!r}")
-    dp = DriverParams.from_call(driver, {})
-    cp = SceneCutParams.from_call(cuts, {})
-    if isinstance(temporal, Stylizer) and not isinstance(temporal, str):
-        method, opts, custom = None, None, temporal
-        method_name = f"custom:{type(temporal).__qualname__}"
-    else:
-        method = get_temporal(temporal or default_temporal(tech.kind))
-        if tech.kind not in method.kinds:
-            raise ParameterError(f"temporal method '{method.name}' applies to "
-                                 f"{'/'.join(method.kinds)} techniques; '{tech.name}' is a "
-                                 f"{tech.kind} technique")
-        opts = method.params.from_call(temporal_params, {})
-        custom, method_name = None, method.name
-    out_kind = _output_kind(output, input)
-    out_path = Path(os.fsdecode(output))
-    import av
-
-    timings = dict.fromkeys(("decode", "cuts", "flow", "wait", "stylize", "encode", "state",
-                             "assemble"), 0.0)
-    reader = open_reader(input, start=start, stop=stop, fps=fps)
-    try:
-        range_start, video_fps, total = reader.start, reader.fps, reader.frame_count
-        audio = _AudioSource(reader)
-        identity = {
-            "input": input_fingerprint(reader), "range": [reader.start, reader.stop],
-            "fps": str(video_fps), "technique": tech.name, "params": p.model_dump(mode="json"),
-            "temporal": method_name, "temporal_params": None if opts is None else
-            opts.model_dump(mode="json"), "seed": seed, "driver": dp.model_dump(mode="json"),
-            "cuts": cp.model_dump(mode="json"), "output": out_kind, "crf": int(crf),
-            "preset": preset, "brushwork": __version__, "pyav": av.__version__}
-        job = Job(job_dir if job_dir is not None else default_job_dir(out_path), identity,
-                  resume=resume, video=out_kind == "video")
-    except BaseException:
-        reader.close()
-        raise
-    result = RenderResult(out_path, 0, video_fps, method_name, timings=timings)
-    try:
-        done = result.resumed_frames = job.frames_done
-        if done:
-            log.info("resuming after frame %d (%d frames done)", range_start + done - 1, done)
-        state = job.state()
-        if job.complete:
-            reader.close()
-        elif done:
-            reader.close()
-            reader = open_reader(input, start=range_start + done, stop=reader.stop, fps=fps)
-        stylizer = custom if custom is not None else method.create(
-            tech, p, opts, seed=seed, first_index=range_start + done)
-        detector, prev = SceneCutDetector(cp), None
-        if state is not None:
-            stylizer.set_state(state["stylizer"])
-            _restore_detector(detector, state["detector"])
-            prev = state["prev_frame"]
-        ctx = reporting(progress) if progress is not None else nullcontext()
-        with ctx:
-            if not job.complete:
-                _frames(reader, job, stylizer, detector, prev, done, total, dp, tech, crf,
-                        preset, timings)
-            t = time.perf_counter()
-            _assemble(job, out_path, out_kind, video_fps, audio, crf, preset)
-            timings["assemble"] += time.perf_counter() - t
-        result.frames = job.frames_done
-        result.resets = [r for c in job.chunks for r in c["resets"]]
-    except BaseException:
-        job.close()
-        if job.chunks:
-            log.info("the finished frames are kept in %s: run the same command with --resume "
-                     "to continue", job.folder)
-        raise
-    finally:
-        reader.close()
-    job.remove()
-    result.seconds = time.perf_counter() - t_call
-    return result
-
-
-def _frames(reader, job, stylizer, detector, prev, done, total, dp, tech, crf, preset,
-            timings) -> None:
-    """The frame loop: cuts and motion (a thread ahead), stylizer, chunks (encoded behind)."""
-    from ..progress import report, reporting
     from ._pipeline import BackgroundWriter, CoarseMotion, Prefetch
 
-    motion_fn = CoarseMotion(dp.optical_flow, dp.flow_scale) \
-        if getattr(stylizer, "uses_motion", True) else None
-    source = Prefetch(reader, detector, prev, motion_fn, _snapshot, timings)
-    writer, chunk_start, chunk_resets = None, done, []
-    t0, t_frames, label = time.perf_counter(), 0, tech.name
-    t = done
+    req = plan.request
+    tech, params = req.technique_object(), req.technique_params()
+    method = None if custom is not None else req.temporal_method()
+    options = None if method is None else req.temporal_options()
+    uses_motion = getattr(custom if custom is not None else method.cls, "uses_motion", True)
+    dp, enc = req.video.driver, req.video.encoder
+    starts = {s.start - begin for s, left, _ in items if left[0][1] == s.start}
+    stylizer = prev = None
+    first_shot, first_left, resume_from = items[0]
+    if resume_from is not None:
+        state = job.state(resume_from)
+        stylizer = custom if custom is not None else method.create(
+            tech, params, options, seed=req.seed, first_index=plan.range_start + first_left[0][1])
+        stylizer.set_state(state["stylizer"])
+        prev = state["prev_frame"]
+    motion_fn = CoarseMotion(dp.optical_flow, dp.flow_scale) if uses_motion else None
+    source = Prefetch(reader, prev, motion_fn, starts, timings)
+    chunks = [(s, c) for s, left, _ in items for c in left]
+    label, writer, t, n = tech.name, None, begin, 0
     try:
-        for frame, snap, cut, motion in source:
-            if writer is not None and (cut or t - chunk_start >= dp.chunk_frames):
-                w, writer = writer, None
-                _commit(job, w, chunk_start, t, stylizer, prev, snap, chunk_resets, timings)
-                chunk_start, chunk_resets = t, []
+        for frame, motion in source:
+            shot, (index, c_start, c_stop) = chunks[n]
             if writer is None:
-                writer = BackgroundWriter(_chunk_writer(job, reader.fps, crf, preset), timings)
+                if c_start == shot.start or n == 0:
+                    job.lock_shot(shot.index)
+                    job.clear_chunks([c[0] for c in shot.chunks[shot.chunks.index(
+                        (index, c_start, c_stop)):]])
+                writer = BackgroundWriter(_chunk_writer(job, index, plan.fps, enc), timings)
+                resets = []
             tick = time.perf_counter()
             with reporting(None):  # the technique's own progress would hide the frames'
-                if prev is None or cut:
-                    chunk_resets.append(t)
+                if t == shot.start:
+                    if custom is None:
+                        stylizer = method.create(tech, params, options, seed=req.seed,
+                                                 first_index=plan.range_start + t)
+                    else:
+                        stylizer = custom
+                    resets.append(t)
                     out = stylizer.reset(frame)
                 else:
                     out = stylizer.step(frame, motion)
             timings["stylize"] += time.perf_counter() - tick
             writer.write(out)
-            prev, t, t_frames = frame, t + 1, t_frames + 1
-            rate = t_frames / max(time.perf_counter() - t0, 1e-9)
-            eta = f", {_eta((total - t) / rate)} left" if total else ""
-            report(t, total or 0, f"{label} {rate:.1f} fps{eta}")
-        if writer is not None:
-            w, writer = writer, None
-            _commit(job, w, chunk_start, t, stylizer, prev, _snapshot(detector), chunk_resets,
-                    timings)
-        job.mark_complete()
+            prev, t = frame, t + 1
+            counter.tick(label)
+            if t == c_stop:
+                w, writer = writer, None
+                _commit(job, w, shot, index, c_start, c_stop, stylizer, prev, resets, timings)
+                if c_stop == shot.stop:
+                    job.unlock_shot(shot.index)
+                n += 1
+        if n != len(chunks):
+            raise InputError(f"cannot read {plan.input!r}: it ended after frame "
+                             f"{plan.range_start + t - 1}, its plan has "
+                             f"{plan.range_stop} frames (was it changed while rendering?)")
     except BaseException:
         if writer is not None:
             writer.abort()
@@ -360,43 +636,48 @@ def _frames(reader, job, stylizer, detector, prev, done, total, dp, tech, crf, p
         source.close()
 
 
-def _chunk_writer(job, fps, crf, preset):
-    """A writer for the job's next chunk: an H.264 file, or a folder of PNG frames."""
+def _chunk_writer(job, index: int, fps, enc):
+    """A writer for chunk *index*: an H.264 file, or a folder of PNG frames."""
     from ..io.video import open_writer
 
-    return open_writer(job.chunk_target(len(job.chunks)), fps=fps, crf=crf, preset=preset)
+    return open_writer(job.chunk_target(index), fps=fps, crf=enc.crf, preset=enc.preset)
 
 
-def _commit(job, writer, start, stop, stylizer, prev, snap, resets, timings) -> None:
+def _commit(job, writer, shot, index, start, stop, stylizer, prev, resets, timings) -> None:
     try:
         writer.close()
     except BaseException:
         writer.abort()
         raise
     tick = time.perf_counter()
-    job.commit(len(job.chunks), start, stop, {"stylizer": stylizer.get_state(),
-                                              "prev_frame": prev,
-                                              "detector": _detector_state(snap)}, resets)
+    last = stop == shot.stop
+    position = [c[0] for c in shot.chunks].index(index)
+    job.commit(index, shot.index, start, stop,
+               None if last else {"stylizer": stylizer.get_state(), "prev_frame": prev},
+               resets, drop=shot.chunks[position - 1][0] if position else None)
     timings["state"] += time.perf_counter() - tick
 
 
 class _AudioSource:
     """Where the output's audio comes from: the input file and the range's time span."""
 
-    def __init__(self, reader):
-        self.path = reader.path
-        self.has_audio = bool(getattr(reader, "has_audio", False))
-        self.start = reader.start
-        self._range = reader.time_range() if self.has_audio else (0.0, None)
+    def __init__(self, audio: dict):
+        self.path = Path(audio["path"])
+        self.has_audio = bool(audio["has_audio"])
+        self.start = int(audio["start"])
+        self._range = tuple(audio["time_range"])
 
     def time_range(self):
         return self._range
 
 
-def _assemble(job, out_path: Path, kind: str, fps, audio: _AudioSource, crf, preset) -> None:
+def _assemble(files, plan: Plan) -> None:
     from ..io.muxing import concat_frames, concat_video
 
-    if kind == "frames":
-        concat_frames(job.files(), out_path)
+    out_path = Path(plan.output)
+    if plan.output_kind == "frames":
+        concat_frames(files, out_path)
     else:
-        concat_video(job.files(), out_path, fps=fps, audio=audio, crf=crf, preset=preset)
+        enc = plan.request.video.encoder
+        concat_video(files, out_path, fps=plan.fps, audio=_AudioSource(plan.audio), crf=enc.crf,
+                     preset=enc.preset)

@@ -1,26 +1,31 @@
-"""Render jobs: a folder of finished chunks and a manifest, so a killed render resumes.
+"""Render jobs: a folder of finished chunks, so a killed render resumes and shots can be
+rendered apart (in another process, on another machine) and in any order.
 
 Layout of a job folder (by default hidden next to the output, ``.OUT.mp4.brushwork-job``)::
 
-    manifest.json      identity of the render + the finished chunks, rewritten atomically
-    lock               flock()ed while a render uses the folder
+    manifest.json      the render's identity and its plan (frames, cuts, shots, chunks),
+                       written once by the plan step, atomically
+    lock               flock()ed: exclusively while planning or assembling, shared while
+                       shots are rendered
+    shot-000002.lock   flock()ed exclusively while shot 2 is rendered (one renderer a shot)
     chunk-000003.mp4   chunk 3 as H.264 (video outputs), written atomically by VideoWriter
     chunk-000003/      ... or as numbered PNGs (image-sequence outputs)
-    state-000003.npz   what the next frame depends on: the stylizer's state, the previous
-                       original frame, the scene-cut detector
+    chunk-000003.json  the record that chunk 3 is finished: its frames, resets and state file
+    state-000003.npz   what the frame after chunk 3 depends on (the stylizer's state and the
+                       previous original frame): only while the rest of its shot is not done
 
 Identity
     The manifest's ``identity`` holds everything the frames depend on: the input's
-    fingerprint (:func:`input_fingerprint`), technique, parameters, temporal method and its
-    parameters, seed, frame range, flow and scene-cut settings, chunk length, output kind,
-    CRF and preset, and the brushwork and PyAV versions.  A job is continued only when
-    ``resume`` is asked *and* the identity is equal; otherwise its chunks are deleted and the
-    render starts over (the log says why), so stale work is never reused.
+    fingerprint (:func:`input_fingerprint`), the render request's identity (technique,
+    parameters, seed, temporal method and its parameters, flow, cuts, chunking, encoder),
+    the frame range, the output kind and the brushwork and PyAV versions.  A job is continued
+    only when ``resume`` is asked *and* the identity is equal; otherwise its chunks are
+    deleted and the render starts over (the log says why), so stale work is never reused.
 Commit order
     A chunk's frames are closed into their file (atomic rename), then its state is written
-    (temporary file, fsync, rename), then the manifest (same).  A kill at any point leaves
-    either the old manifest (the chunk is redone) or the new one with all its files; files
-    that no manifest names are removed on the next start.
+    (temporary file, fsync, rename), then its record (same).  A kill at any point leaves
+    either no record (the chunk is redone) or a record with all its files; files that no
+    record names are removed when the folder is next planned, or the shot next rendered.
 Safety
     A folder that exists, is not empty and holds no brushwork manifest is never touched (an
     error instead).  The input is only read.
@@ -41,11 +46,12 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..io.atomic import atomic_write_bytes
 
 __all__ = ["Job", "default_job_dir", "input_fingerprint", "save_state", "load_state",
            "JOB_FORMAT"]
 
-JOB_FORMAT = 1
+JOB_FORMAT = 2  # 2: a plan in the manifest, one record file per chunk
 _MANIFEST = "manifest.json"
 _SAMPLE = 1 << 20  # bytes hashed at each end of a large input
 log = logging.getLogger("brushwork")
@@ -123,15 +129,6 @@ def _unflatten(value, arrays):
     return value
 
 
-def _write_atomic(path: Path, data: bytes) -> None:
-    tmp = path.with_name(f".{path.name}.tmp")
-    with open(tmp, "wb") as f:
-        f.write(data)
-        f.flush()
-        os.fsync(f.fileno())
-    os.replace(tmp, path)
-
-
 def save_state(path, state: dict[str, Any]) -> None:
     """Write a state (nested dicts/lists of arrays and JSON values) to one ``.npz``, atomically."""
     arrays: dict[str, np.ndarray] = {}
@@ -141,7 +138,7 @@ def save_state(path, state: dict[str, Any]) -> None:
     names = dict(zip(arrays, payload))
     text = json.dumps({"tree": tree, "names": names}).encode()
     np.savez(buf, __json__=np.frombuffer(text, np.uint8), **payload)
-    _write_atomic(Path(path), buf.getvalue())
+    atomic_write_bytes(Path(path), buf.getvalue())
 
 
 def load_state(path) -> dict[str, Any]:
@@ -159,61 +156,81 @@ def _normal(value):
 class Job:
     """A render's job folder (see the module's docstring).
 
-    Parameters
-    ----------
-    folder : path
-        The job folder; made if missing.
-    identity : dict
-        JSON-able description of everything the frames depend on.
-    resume : bool
-        Continue the folder's finished chunks if its identity is the same.
-    video : bool
-        Chunks are H.264 files (True) or folders of PNG frames (False).
+    Open it with :meth:`open` (the plan step: may start over) or :meth:`attach` (a shot's
+    renderer: never deletes finished work).
 
     Attributes
     ----------
-    chunks : list of dict
-        Finished chunks in order: ``index``, ``start``, ``stop`` (range-relative frames),
-        ``file``, ``state``, ``resets``.
+    folder : pathlib.Path
+    identity : dict
+    plan : dict or None
+        The plan stored by :meth:`set_plan` (None in a folder that was just started).
+    video : bool
+        Chunks are H.264 files (True) or folders of PNG frames (False).
     note : str or None
         Why finished work was not reused, when it was not.
     """
 
-    def __init__(self, folder, identity: dict, *, resume: bool, video: bool = True):
+    def __init__(self, folder, identity: dict, *, video: bool = True):
         self.folder = Path(os.fsdecode(folder))
         self.identity = _normal(identity)
         self.video = video
+        self.plan: dict | None = None
+        self.note: str | None = None
         self._lock = None
-        self.note = None
-        self._open()
-        self.chunks: list[dict] = []
-        self.complete = False
-        old = self._read_manifest()
-        if old is not None and old.get("identity") == self.identity and resume:
-            chunks = old.get("chunks", [])
-            if all((self.folder / c["file"]).exists() for c in chunks) and (
-                    not chunks or (self.folder / chunks[-1]["state"]).exists()):
-                self.chunks, self.complete = chunks, bool(old.get("complete")) and bool(chunks)
-            else:
-                self.note = "some of its files are missing"
-        elif old is not None and old.get("chunks"):
-            if not resume:
-                self.note = "--resume was not given"
-            else:
-                diff = sorted(k for k in set(old.get("identity", {})) | set(self.identity)
-                              if old.get("identity", {}).get(k) != self.identity.get(k))
-                self.note = f"{', '.join(diff) or 'its format'} changed"
-        if self.note:
-            done = sum(c["stop"] - c["start"] for c in old.get("chunks", []))
-            log.info("job folder %s: starting over, not reusing %d finished frames (%s)",
-                     _q(self.folder), done, self.note)
-        self._sweep()
-        self._write_manifest()
+        self._shot_locks: dict[int, Any] = {}
 
-    # ------------------------------------------------------------------ folder
-    def _open(self) -> None:
-        import fcntl
+    # ------------------------------------------------------------------ opening
+    @classmethod
+    def open(cls, folder, identity: dict, *, resume: bool, video: bool = True) -> "Job":
+        """Take the folder exclusively: keep its finished chunks if *resume* and the identity
+        is equal, else start over; remove files that no finished chunk names."""
+        job = cls(folder, identity, video=video)
+        job._open_folder(create=True)
+        job._flock(exclusive=True)
+        try:
+            old = job._read_manifest()
+            done = job.records()
+            if old is not None and old.get("identity") == job.identity and resume:
+                job.plan = old.get("plan")
+            elif old is not None and done:
+                if not resume:
+                    job.note = "--resume was not given"
+                elif not old:
+                    job.note = job.note or "its format changed"
+                else:
+                    diff = sorted(k for k in set(old.get("identity", {})) | set(job.identity)
+                                  if old.get("identity", {}).get(k) != job.identity.get(k))
+                    job.note = f"{', '.join(diff) or 'its format'} changed"
+            if job.note:
+                frames = sum(r["stop"] - r["start"] for r in done.values())
+                log.info("job folder %s: starting over, not reusing %d finished frames (%s)",
+                         _q(job.folder), frames, job.note)
+            if job.plan is None:
+                job._write_manifest()
+            job._sweep(keep_records=job.plan is not None)
+        except BaseException:
+            job.close()
+            raise
+        return job
 
+    @classmethod
+    def attach(cls, folder, identity: dict, *, video: bool = True,
+               exclusive: bool = False) -> "Job":
+        """Join a planned job to render some of its shots (a shared lock), or to assemble it
+        (*exclusive*); never deletes finished work."""
+        job = cls(folder, identity, video=video)
+        job._open_folder(create=False)
+        job._flock(exclusive=exclusive)
+        old = job._read_manifest()
+        if not old or old.get("identity") != job.identity or old.get("plan") is None:
+            job.close()
+            raise InputError(f"cannot use job folder {_q(job.folder)}: it holds no plan of this "
+                             "render (plan it first)")
+        job.plan = old["plan"]
+        return job
+
+    def _open_folder(self, create: bool) -> None:
         f = self.folder
         try:
             if f.exists() and not f.is_dir():
@@ -222,18 +239,30 @@ class Job:
                 raise InputError(f"cannot use job folder {_q(f)}: it holds files that are not a "
                                  "brushwork job")
             if not f.exists():
+                if not create:
+                    raise InputError(f"cannot use job folder {_q(f)}: no such folder")
                 f.mkdir(parents=False)
             self._lock = open(f / "lock", "a+b")
         except InputError:
             raise
         except OSError as exc:
             raise InputError(f"cannot use job folder {_q(f)}: {exc.strerror or exc}") from exc
+
+    def _flock(self, exclusive: bool) -> None:
+        import fcntl
+
         try:
-            fcntl.flock(self._lock.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+            fcntl.flock(self._lock.fileno(),
+                        (fcntl.LOCK_EX if exclusive else fcntl.LOCK_SH) | fcntl.LOCK_NB)
         except OSError:
-            self._lock.close()
-            self._lock = None
-            raise InputError(f"cannot use job folder {_q(f)}: another render is using it") from None
+            self.close()
+            raise InputError(f"cannot use job folder {_q(self.folder)}: another render is using "
+                             "it") from None
+
+    def share(self) -> None:
+        """Turn the exclusive lock of :meth:`open` into a shared one (shots may be rendered
+        by other processes while this one renders too)."""
+        self._flock(exclusive=False)
 
     def _read_manifest(self) -> dict | None:
         p = self.folder / _MANIFEST
@@ -247,31 +276,76 @@ class Job:
         return data if isinstance(data, dict) and data.get("format") == JOB_FORMAT else {}
 
     def _write_manifest(self) -> None:
-        data = {"format": JOB_FORMAT, "identity": self.identity, "chunks": self.chunks,
-                "complete": self.complete}
-        _write_atomic(self.folder / _MANIFEST, json.dumps(data, indent=1).encode())
+        data = {"format": JOB_FORMAT, "identity": self.identity, "plan": self.plan}
+        atomic_write_bytes(self.folder / _MANIFEST, json.dumps(data, indent=1).encode())
 
-    def _sweep(self) -> None:
-        """Remove every file that the kept chunks do not name."""
-        keep = {_MANIFEST, "lock"} | {c["file"] for c in self.chunks}
-        if self.chunks:
-            keep.add(self.chunks[-1]["state"])
+    def set_plan(self, plan: dict) -> None:
+        """Store the render's plan (JSON values) in the manifest."""
+        self.plan = _normal(plan)
+        self._write_manifest()
+
+    def _sweep(self, keep_records: bool) -> None:
+        """Remove every file that no finished chunk names (all of them unless *keep_records*)."""
+        records = self.records() if keep_records else {}
+        keep = {_MANIFEST, "lock"}
+        for r in records.values():
+            keep |= {r["file"], _record_name(r["index"])} | ({r["state"]} if r["state"] else set())
+        # (a state whose chunk's successor is finished is kept too: harmless, and it is
+        # dropped by the next commit of its shot)
         for p in self.folder.iterdir():
-            if p.name not in keep:
+            if p.name not in keep and not p.name.endswith(".lock"):
                 _remove(p)
 
     # ------------------------------------------------------------------ chunks
-    @property
-    def frames_done(self) -> int:
-        """Frames of the range already finished."""
-        return self.chunks[-1]["stop"] if self.chunks else 0
+    def records(self) -> dict[int, dict]:
+        """The finished chunks by index: ``index``, ``shot``, ``start``, ``stop``
+        (range-relative frames), ``file``, ``state`` (None at a shot's end; removed once the
+        shot's next chunk is finished: see :meth:`has_state`), ``resets``."""
+        out = {}
+        for p in self.folder.glob("chunk-*.json"):
+            try:
+                r = json.loads(p.read_text(encoding="utf-8"))
+                if (self.folder / r["file"]).exists():  # its state goes once the next is done
+                    out[int(r["index"])] = r
+            except (OSError, ValueError, KeyError, TypeError):
+                continue  # a record being replaced or broken: the chunk is redone
+        return dict(sorted(out.items()))
 
-    def state(self) -> dict[str, Any] | None:
-        """The state saved with the last finished chunk, or None for a fresh job."""
-        if not self.chunks:
-            return None
+    def lock_shot(self, shot: int) -> None:
+        """Take shot *shot* for this process (error if another renders it)."""
+        import fcntl
+
+        f = open(self.folder / f"shot-{shot:06d}.lock", "a+b")
         try:
-            return load_state(self.folder / self.chunks[-1]["state"])
+            fcntl.flock(f.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            f.close()
+            raise InputError(f"cannot render shot {shot} of job folder {_q(self.folder)}: "
+                             "another process is rendering it") from None
+        self._shot_locks[shot] = f
+
+    def unlock_shot(self, shot: int) -> None:
+        f = self._shot_locks.pop(shot, None)
+        if f is not None:
+            with contextlib.suppress(OSError):
+                f.close()
+
+    def clear_chunks(self, indices) -> None:
+        """Remove whatever unfinished chunks *indices* left (a killed renderer's files)."""
+        done = self.records()
+        for i in indices:
+            if i not in done:
+                for name in (_chunk_name(i, self.video), f"state-{i:06d}.npz", _record_name(i)):
+                    _remove(self.folder / name)
+
+    def has_state(self, index: int) -> bool:
+        """Whether the state after chunk *index* is still in the folder."""
+        return (self.folder / f"state-{index:06d}.npz").exists()
+
+    def state(self, index: int) -> dict[str, Any]:
+        """The state saved after finished chunk *index*."""
+        try:
+            return load_state(self.folder / f"state-{index:06d}.npz")
         except (OSError, ValueError, KeyError) as exc:
             raise InputError(f"cannot resume from job folder {_q(self.folder)}: its state is "
                              f"unreadable ({exc}); run without --resume") from exc
@@ -279,38 +353,40 @@ class Job:
     def chunk_target(self, index: int) -> Path:
         """Where chunk *index* is written: an ``.mp4`` path or a frame pattern in a folder."""
         if self.video:
-            return self.folder / f"chunk-{index:06d}.mp4"
-        d = self.folder / f"chunk-{index:06d}"
+            return self.folder / _chunk_name(index, True)
+        d = self.folder / _chunk_name(index, False)
         if d.exists():
             shutil.rmtree(d)
         d.mkdir()
         return d / "%05d.png"
 
-    def commit(self, index: int, start: int, stop: int, state: dict, resets: list[int]) -> None:
-        """Record chunk *index* (frames *start* .. *stop* - 1, already written) with the
-        state after its last frame."""
-        name = f"chunk-{index:06d}" + (".mp4" if self.video else "")
-        state_name = f"state-{index:06d}.npz"
-        save_state(self.folder / state_name, state)
-        previous = self.chunks[-1]["state"] if self.chunks else None
-        self.chunks.append({"index": index, "start": start, "stop": stop, "file": name,
-                            "state": state_name, "resets": list(resets)})
-        self._write_manifest()
-        if previous:
-            _remove(self.folder / previous)
+    def commit(self, index: int, shot: int, start: int, stop: int, state: dict | None,
+               resets: list[int], drop: int | None = None) -> None:
+        """Record chunk *index* of *shot* (frames *start* .. *stop* - 1, already written) with
+        the *state* after its last frame (None at the end of a shot); then remove the state
+        of chunk *drop* (the shot's previous chunk), no longer needed."""
+        state_name = None
+        if state is not None:
+            state_name = f"state-{index:06d}.npz"
+            save_state(self.folder / state_name, state)
+        record = {"index": index, "shot": shot, "start": start, "stop": stop,
+                  "file": _chunk_name(index, self.video), "state": state_name,
+                  "resets": list(resets)}
+        atomic_write_bytes(self.folder / _record_name(index), json.dumps(record).encode())
+        if drop is not None:
+            _remove(self.folder / f"state-{drop:06d}.npz")
 
-    def mark_complete(self) -> None:
-        """Record that every frame of the range is in the chunks (only assembly is left)."""
-        self.complete = True
-        self._write_manifest()
-
-    def files(self) -> list[tuple[Path, int]]:
-        """The finished chunks' files with their first frame."""
-        return [(self.folder / c["file"], c["start"]) for c in self.chunks]
+    def files(self, indices=None) -> list[tuple[Path, int]]:
+        """The finished chunks' files with their first frame (of *indices*, default all)."""
+        done = self.records()
+        keys = sorted(done) if indices is None else indices
+        return [(self.folder / done[i]["file"], done[i]["start"]) for i in keys]
 
     # ------------------------------------------------------------------ end
     def close(self) -> None:
         """Release the folder (keep its contents for a later resume)."""
+        for shot in list(self._shot_locks):
+            self.unlock_shot(shot)
         if self._lock is not None:
             with contextlib.suppress(OSError):
                 self._lock.close()
@@ -331,6 +407,14 @@ class Job:
 
     def __exit__(self, *exc) -> None:
         self.close()
+
+
+def _chunk_name(index: int, video: bool) -> str:
+    return f"chunk-{index:06d}" + (".mp4" if video else "")
+
+
+def _record_name(index: int) -> str:
+    return f"chunk-{index:06d}.json"
 
 
 def _remove(p: Path) -> None:
