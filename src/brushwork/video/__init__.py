@@ -30,9 +30,13 @@ from .shots import (SceneCutDetector, SceneCutParams, Shot, change_score, detect
                     shot_ranges, split_shots)
 
 
+_DRIVER = ("render_video", "render", "plan", "render_shot", "assemble", "Plan", "ShotPlan",
+           "RenderResult", "DriverParams")
+
+
 def __getattr__(name):
     # The driver pulls in the whole render pipeline: load it only when asked for.
-    if name in ("render_video", "RenderResult", "DriverParams"):
+    if name in _DRIVER:
         from . import driver
 
         return getattr(driver, name)
@@ -40,4 +44,4 @@ def __getattr__(name):
 
 __all__ = ["METHODS", "Motion", "consistency_mask", "estimate_motion", "motion_boundaries",
            "warp", "SceneCutDetector", "SceneCutParams", "Shot", "change_score", "detect_cuts",
-           "shot_ranges", "split_shots", "render_video", "RenderResult", "DriverParams"]
+           "shot_ranges", "split_shots", *_DRIVER]
