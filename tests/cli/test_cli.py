@@ -1,4 +1,5 @@
-"""The `brushwork` command, run for real in a subprocess (and in-process for exit-code paths)."""
+"""The `brushwork` command, run in-process through its entry point (``helpers.run_cli``), and in a
+real process where start-up, signals or the imports of a fresh interpreter are what is tested."""
 
 from __future__ import annotations
 
@@ -16,16 +17,9 @@ import pytest
 from PIL import Image
 
 import brushwork
-from brushwork.cli.main import main
 from brushwork.io.images import read_image, write_image
-
-BIN = Path(sys.executable).with_name("brushwork")
-
-
-def run(*args: str, cwd=None) -> subprocess.CompletedProcess:
-    exe = [str(BIN)] if BIN.exists() else [sys.executable, "-m", "brushwork.cli"]
-    return subprocess.run([*exe, *map(str, args)], capture_output=True, text=True, timeout=300,
-                          cwd=cwd)
+from helpers import run_cli as run
+from helpers import run_cli_subprocess
 
 
 @pytest.fixture()
@@ -33,45 +27,45 @@ def photo_png(tmp_path, astronaut) -> Path:
     return write_image(tmp_path / "photo.png", astronaut)
 
 
-def test_version_and_help():
-    r = run("--version")
-    assert r.returncode == 0 and brushwork.__version__ in r.stdout
-    r = run("--help")
-    assert r.returncode == 0 and "run" in r.stdout and "demo" in r.stdout
+def test_version_and_help_start_up_in_a_real_process():
+    r = run_cli_subprocess("--version")
+    assert r.code == 0 and brushwork.__version__ in r.out
+    r = run_cli_subprocess("--help")
+    assert r.code == 0 and "run" in r.out and "demo" in r.out and r.err == ""
 
 
 def test_list_shows_techniques_with_paper_and_year():
     r = run("list")
-    assert r.returncode == 0
-    assert "abstraction" in r.stdout and "2006" in r.stdout and "image" in r.stdout
+    assert r.code == 0
+    assert "abstraction" in r.out and "2006" in r.out and "image" in r.out
     # and the temporal methods for video, with their papers and which is each kind's default
     for text in ("temporal methods", "hays-essa", "Hays & Essa", "paint-over", "Perlin",
                  "default for strokes", "default for image"):
-        assert text in r.stdout, text
+        assert text in r.out, text
 
 
 def test_show_lists_parameters_symbols_and_presets():
     r = run("show", "abstraction")
-    assert r.returncode == 0
+    assert r.code == 0
     for text in ("--spatial-sigma", "sigma_d", "[0.5, 10]", "abstraction:toon", "abstraction:paint"):
-        assert text in r.stdout
+        assert text in r.out
     r = run("show", "abstraction", "--json")
-    schema = json.loads(r.stdout)
+    schema = json.loads(r.out)
     assert schema["properties"]["edge_sensitivity"]["symbol"] == "tau"
 
 
 @pytest.mark.parametrize("name", sorted(brushwork.techniques()))
 def test_every_technique_has_run_help(name):
     r = run("run", name, "--help")
-    assert r.returncode == 0 and "INPUT OUTPUT" in r.stdout
+    assert r.code == 0 and "INPUT OUTPUT" in r.out
     for info in brushwork.get_technique(name).params.describe():
-        assert "--" + info.name.replace("_", "-") in r.stdout
+        assert "--" + info.name.replace("_", "-") in r.out
 
 
 def test_run_writes_the_stylized_image(photo_png, tmp_path, astronaut):
     out = tmp_path / "toon.png"
     r = run("run", "abstraction:toon", photo_png, out, "--bins", "5")
-    assert r.returncode == 0, r.stderr
+    assert r.code == 0, r.err
     got = read_image(out)
     want = brushwork.stylize(astronaut, "abstraction:toon", bins=5)
     assert got.shape == astronaut.shape
@@ -83,7 +77,7 @@ def test_layers_defaults_preset_config_options(photo_png, tmp_path, astronaut):
     cfg.write_text("[params]\nbins = 5\nedge_sigma = 1.5\n")
     out = tmp_path / "layered.png"
     r = run("run", "abstraction:paint", photo_png, out, "--config", cfg, "--bins", "3", "--no-edges")
-    assert r.returncode == 0, r.stderr
+    assert r.code == 0, r.err
     want = brushwork.stylize(astronaut, "abstraction:paint", bins=3, edge_sigma=1.5, edges=False)
     assert np.abs(read_image(out) - want).max() <= 1 / 255 + 1e-6
 
@@ -92,14 +86,14 @@ def test_run_keeps_alpha_for_png(tmp_path, astronaut):
     alpha = np.linspace(0, 1, astronaut.shape[1], dtype=np.float32)[None, :].repeat(astronaut.shape[0], 0)
     src = write_image(tmp_path / "rgba.png", astronaut, alpha=alpha)
     out = tmp_path / "out.png"
-    assert run("run", "abstraction", src, out).returncode == 0
+    assert run("run", "abstraction", src, out).code == 0
     _, a = read_image(out, with_alpha=True)
     assert a is not None and np.abs(a - alpha).max() < 1 / 255 + 1e-6
 
 
 def test_demo_writes_input_result_and_side_by_side(tmp_path):
     r = run("demo", "--out", tmp_path / "demo")
-    assert r.returncode == 0, r.stderr
+    assert r.code == 0, r.err
     files = sorted(p.name for p in (tmp_path / "demo").iterdir())
     assert files == ["abstraction-toon.png", "input.png", "side-by-side.png"]
     side = read_image(tmp_path / "demo" / "side-by-side.png")
@@ -137,10 +131,10 @@ def _bad_inputs(tmp: Path, good: Path) -> dict[str, tuple[Path, str]]:
 def _assert_one_line_error(r, match: str):
     import re
 
-    assert r.returncode == 2, (r.stdout, r.stderr)
-    lines = r.stderr.strip().splitlines()
-    assert len(lines) == 1, r.stderr
-    assert "Traceback" not in r.stderr
+    assert r.code == 2, (r.out, r.err)
+    lines = r.err.strip().splitlines()
+    assert len(lines) == 1, r.err
+    assert "Traceback" not in r.err
     assert re.search(match, lines[0]), lines[0]
 
 
@@ -197,11 +191,20 @@ def test_read_only_output_folder(tmp_path, photo_png):
 
 
 def test_traceback_flag_shows_the_story(tmp_path):
-    r = run("--traceback", "run", "abstraction", tmp_path / "nope.png", tmp_path / "o.png")
-    assert r.returncode != 0 and "Traceback" in r.stderr
+    r = run_cli_subprocess("--traceback", "run", "abstraction", tmp_path / "nope.png",
+                           tmp_path / "o.png")
+    assert r.code == 1 and "Traceback" in r.err and "no such file" in r.err
+    with pytest.raises(brushwork.InputError, match="no such file"):  # in-process: re-raised
+        run("--traceback", "run", "abstraction", tmp_path / "nope.png", tmp_path / "o.png")
 
 
-def test_internal_error_and_interrupt_exit_codes(monkeypatch, photo_png, tmp_path, capsys):
+def test_the_console_script_exits_with_the_code_of_a_bad_usage(tmp_path, photo_png):
+    r = run_cli_subprocess("run", "abstraction", photo_png, tmp_path / "out.png", "--bins", "100")
+    _assert_one_line_error(r, r"'bins'.*allowed: \[2, 32\]")
+    assert not (tmp_path / "out.png").exists()
+
+
+def test_internal_error_and_interrupt_exit_codes(monkeypatch, photo_png, tmp_path):
     from brushwork.registry import get_technique
 
     tech = get_technique("abstraction")
@@ -210,16 +213,35 @@ def test_internal_error_and_interrupt_exit_codes(monkeypatch, photo_png, tmp_pat
         raise RuntimeError("kaputt")
 
     monkeypatch.setattr(type(tech), "run", boom)
-    assert main(["run", "abstraction", str(photo_png), str(tmp_path / "o.png")]) == 1
-    err = capsys.readouterr().err
-    assert "internal error" in err and "kaputt" in err and len(err.strip().splitlines()) == 1
+    r = run("run", "abstraction", photo_png, tmp_path / "o.png")
+    assert r.code == 1
+    assert "internal error" in r.err and "kaputt" in r.err and len(r.err.strip().splitlines()) == 1
 
     def interrupt(*a, **k):
         raise KeyboardInterrupt
 
     monkeypatch.setattr(type(tech), "run", interrupt)
-    assert main(["run", "abstraction", str(photo_png), str(tmp_path / "o.png")]) == 130
+    r = run("run", "abstraction", photo_png, tmp_path / "o.png")
+    assert r.code == 130 and r.err.strip() == "brushwork: interrupted"
     assert not (tmp_path / "o.png").exists()
+
+
+def test_a_real_sigint_during_the_work_exits_130_and_writes_nothing(photo_png, tmp_path):
+    """Ctrl-C as the operating system delivers it (SIGINT to the process, in the middle of the
+    technique), through the console script's path: ``main()`` reading sys.argv and exiting."""
+    out = tmp_path / "o.png"
+    code = ("import os, signal, sys, time\n"
+            "from brushwork.registry import get_technique\n"
+            "from brushwork.cli.main import main\n"
+            "def interrupted(*a, **k):\n"
+            "    os.kill(os.getpid(), signal.SIGINT)\n"
+            "    time.sleep(60)  # the signal ends this sleep with KeyboardInterrupt\n"
+            "type(get_technique('abstraction')).run = interrupted\n"
+            f"sys.argv = ['brushwork', 'run', 'abstraction', {str(photo_png)!r}, {str(out)!r}]\n"
+            "main()\n")
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert r.returncode == 130, r.stderr
+    assert r.stderr.strip() == "brushwork: interrupted" and not out.exists()
 
 
 def test_stroke_technique_writes_svg_and_json(tmp_path, photo_png):
@@ -228,10 +250,10 @@ def test_stroke_technique_writes_svg_and_json(tmp_path, photo_png):
     from brushwork.strokes import StrokeSet
 
     svg, js = tmp_path / "paint.svg", tmp_path / "paint.json"
-    assert run("run", "hertzmann:impressionist", photo_png, svg, "--seed", "2").returncode == 0
+    assert run("run", "hertzmann:impressionist", photo_png, svg, "--seed", "2").code == 0
     root = ET.parse(svg).getroot()
     assert root.tag.endswith("svg") and len(root.findall(".//{*}path")) > 50
-    assert run("run", "hertzmann:impressionist", photo_png, js, "--seed", "2").returncode == 0
+    assert run("run", "hertzmann:impressionist", photo_png, js, "--seed", "2").code == 0
     strokes = StrokeSet.from_json(js)
     assert len(strokes) == len(root.findall(".//{*}path"))
 

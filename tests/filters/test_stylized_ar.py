@@ -12,7 +12,9 @@ from brushwork.image import rgb_to_lab
 
 def test_constant_image_stays_constant_and_gets_no_edges():
     img = np.full((40, 40, 3), (0.6, 0.3, 0.2), np.float32)
-    np.testing.assert_allclose(stylized_ar(img), img, atol=2e-3)
+    out = stylized_ar(img)
+    np.testing.assert_allclose(out, img, atol=2e-3)
+    assert not (out.max(axis=2) < 0.05).any()  # no (black) edge pixel anywhere
 
 
 def test_edges_are_black_lines_along_a_step(step_edge):
@@ -61,8 +63,19 @@ def test_quantize_technique_keeps_chroma_and_bands_lightness(chelsea):
 def test_quantization_fields_are_declared_once():
     from brushwork.filters.abstraction import AbstractionParams
 
+    assert issubclass(AbstractionParams, QuantizationParams)  # inherited, not copied
+    own = AbstractionParams.__dict__.get("__annotations__", {})
     for name in QuantizationParams.model_fields:
-        assert AbstractionParams.model_fields[name] is not None
+        assert name in AbstractionParams.model_fields and name not in own, name
         assert AbstractionParams.info(name) == QuantizationParams.info(name)
-    sharp = brushwork.stylize(np.full((8, 8), 0.5, np.float32), "quantize:sharp")
-    assert sharp.shape == (8, 8)
+    # the two presets of `quantize` are settings of that one model: sharp gives flat bands,
+    # smooth gives soft shading between them (on a ramp, L stays nearer the bin centres)
+    ramp = np.tile(np.linspace(0, 1, 64, dtype=np.float32), (8, 1))
+    centres = (np.arange(8) + 0.5) * 100 / 8
+    off = {}
+    for preset in ("sharp", "smooth"):
+        out = brushwork.stylize(ramp, f"quantize:{preset}")
+        assert out.shape == ramp.shape and out.dtype == np.float32
+        L = rgb_to_lab(np.repeat(out[..., None], 3, axis=2))[..., 0]
+        off[preset] = np.abs(L[..., None] - centres).min(axis=-1).mean()
+    assert off["sharp"] < 0.5 * off["smooth"]
