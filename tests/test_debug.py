@@ -45,15 +45,11 @@ def test_render_kinds(kind, value):
 
 
 def test_cli_debug_dir(tmp_path, astronaut):
-    import subprocess
-    import sys
-    from pathlib import Path
+    from helpers import run_cli
 
     src = write_image(tmp_path / "in.png", astronaut)
-    exe = Path(sys.executable).with_name("brushwork")
-    r = subprocess.run([str(exe), "run", "abstraction", str(src), str(tmp_path / "out.png"),
-                        "--debug-dir", str(tmp_path / "dbg")], capture_output=True, text=True)
-    assert r.returncode == 0, r.stderr
+    r = run_cli("run", "abstraction", src, tmp_path / "out.png", "--debug-dir", tmp_path / "dbg")
+    assert r.code == 0, r.err
     files = sorted(p.name for p in (tmp_path / "dbg").iterdir())
     assert files == ["01-edge-source.png", "02-abstracted-colour.png", "03-dog-response.png",
                      "04-edges.png"]

@@ -4,9 +4,6 @@ the plotter SVG options."""
 from __future__ import annotations
 
 import json
-import subprocess
-import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,13 +15,7 @@ from brushwork.guides import guides_of, read_emphasis, read_orientation
 from brushwork.io.images import write_image
 from brushwork.registry import get_technique, techniques
 from brushwork.strokes import StrokeSet
-
-BIN = Path(sys.executable).with_name("brushwork")
-
-
-def run(*args) -> subprocess.CompletedProcess:
-    exe = [str(BIN)] if BIN.exists() else [sys.executable, "-m", "brushwork.cli"]
-    return subprocess.run([*exe, *map(str, args)], capture_output=True, text=True, timeout=300)
+from helpers import run_cli as run
 
 
 def mean_angle(strokes: StrokeSet) -> float:
@@ -108,7 +99,7 @@ def test_cli_orientation_turns_the_strokes(files, tmp_path):
     for name in ("horizontal", "vertical"):
         r = run("-q", "run", "litwinowicz", files / "photo.png", tmp_path / f"{name}.json",
                 "--orientation", files / f"{name}.png", "--seed", 2)
-        assert r.returncode == 0, r.stderr
+        assert r.code == 0, r.err
     assert mean_angle(StrokeSet.from_json(tmp_path / "horizontal.json")) < 15
     assert mean_angle(StrokeSet.from_json(tmp_path / "vertical.json")) > 75
 
@@ -116,7 +107,7 @@ def test_cli_orientation_turns_the_strokes(files, tmp_path):
 def test_cli_emphasis_moves_detail_where_the_mask_is_bright(files, tmp_path):
     r = run("-q", "run", "hertzmann", files / "photo.png", tmp_path / "e.json",
             "--emphasis", files / "left.png", "--seed", 2)
-    assert r.returncode == 0, r.stderr
+    assert r.code == 0, r.err
     s = StrokeSet.from_json(tmp_path / "e.json")
     x = np.array([s.stroke_points(i)[:, 0].mean() for i in range(len(s))])
     assert (x < 64).sum() > 1.5 * (x >= 64).sum()  # more strokes on the bright half
@@ -129,15 +120,15 @@ def test_cli_placements_and_refusals(files, tmp_path):
     (tmp_path / "p.json").write_text(json.dumps(placements))
     r = run("-q", "run", "haeberli", files / "photo.png", tmp_path / "s.json",
             "--placements", tmp_path / "p.json")
-    assert r.returncode == 0, r.stderr
+    assert r.code == 0, r.err
     assert len(StrokeSet.from_json(tmp_path / "s.json")) == 2
 
     r = run("run", "abstraction", files / "photo.png", tmp_path / "x.png", "--orientation",
             files / "vertical.png")
-    assert r.returncode == 2 and "No such option '--orientation'" in r.stderr
+    assert r.code == 2 and "No such option '--orientation'" in r.err
     r = run("run", "litwinowicz", files / "photo.png", tmp_path / "x.png", "--emphasis",
             tmp_path / "nothere.png")
-    assert r.returncode == 2 and r.stderr.count("\n") == 1 and "nothere.png" in r.stderr
+    assert r.code == 2 and r.err.count("\n") == 1 and "nothere.png" in r.err
     assert not (tmp_path / "x.png").exists()
 
 
@@ -146,7 +137,7 @@ def test_cli_guides_do_not_apply_to_video(files, tmp_path):
 
     r = run("run", "litwinowicz", clip("bigbuckbunny.mp4"), tmp_path / "o.mp4", "--orientation",
             files / "vertical.png")
-    assert r.returncode == 2 and "do not apply to videos" in r.stderr
+    assert r.code == 2 and "do not apply to videos" in r.err
     assert not (tmp_path / "o.mp4").exists()
 
 
@@ -165,18 +156,18 @@ def test_cli_plotter_svg_options(files, tmp_path):
 
     r = run("-q", "run", "hertzmann", files / "photo.png", tmp_path / "p.svg", "--plotter",
             "--pens", 3, "--seed", 1)
-    assert r.returncode == 0, r.stderr
+    assert r.code == 0, r.err
     root = ET.parse(tmp_path / "p.svg").getroot()
     groups = [g for g in root.iter() if g.tag.endswith("g") and g.get("stroke")]
     assert len(groups) == 3 and not any(p.get("stroke-opacity") for p in root.iter())
     r = run("-q", "run", "pen-and-ink", files / "photo.png", tmp_path / "ink.svg", "--plotter",
             "--palette", "#000000")
-    assert r.returncode == 0, r.stderr
+    assert r.code == 0, r.err
     assert {g.get("stroke") for g in ET.parse(tmp_path / "ink.svg").getroot().iter()
             if g.get("stroke")} == {"#000000"}
     for args, msg in ((["x.png", "--plotter"], "applies to an .svg"),
                       (["x.svg", "--pens", 3], "apply with --plotter"),
                       (["x.svg", "--plotter", "--palette", "#zz"], "palette colour")):
         r = run("run", "hertzmann", files / "photo.png", tmp_path / args[0], *args[1:])
-        assert r.returncode == 2 and msg in r.stderr and r.stderr.count("\n") == 1, r.stderr
+        assert r.code == 2 and msg in r.err and r.err.count("\n") == 1, r.err
         assert not (tmp_path / args[0]).exists()
