@@ -366,12 +366,8 @@ def _video(tech, video) -> VideoRequest:
     if not isinstance(video, Mapping):
         raise ParameterError(f"render request: video must be a table, got {video!r}")
     data = {str(k).replace("-", "_"): v for k, v in video.items()}
-    name = data.get("temporal") or default_temporal(tech.kind)
-    method = get_temporal(name)
-    if tech.kind not in method.kinds:
-        raise ParameterError(f"temporal method '{method.name}' applies to "
-                             f"{'/'.join(method.kinds)} techniques; '{tech.name}' is a "
-                             f"{tech.kind} technique")
+    method = get_temporal(data.get("temporal") or default_temporal(tech.kind))
+    method.check(tech)
     data["temporal"] = method.name
     data["temporal_params"] = _nested(method.params, data.get("temporal_params") or {},
                                       f"temporal method {method.name}").model_dump(mode="json")

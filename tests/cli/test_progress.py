@@ -6,7 +6,7 @@ import threading
 
 from rich.console import Console
 
-from brushwork.cli import main as cli_main
+from brushwork.cli import app as cli_main
 from brushwork.progress import report, reporting
 
 
@@ -19,8 +19,8 @@ def _fake_clock(monkeypatch):
 def test_bar_starts_after_delay_and_quiet_never(monkeypatch):
     clock = _fake_clock(monkeypatch)
     buf = io.StringIO()
-    monkeypatch.setattr(cli_main, "_stderr_console", lambda: Console(file=buf, force_terminal=True))
-    bar = cli_main._ProgressBar(quiet=False)
+    monkeypatch.setattr(cli_main, "stderr_console", lambda: Console(file=buf, force_terminal=True))
+    bar = cli_main.ProgressBar(quiet=False)
     with reporting(bar):
         report(1, 4, "bilateral")
         assert bar.bar is None          # fast work: no bar
@@ -34,9 +34,9 @@ def test_bar_starts_after_delay_and_quiet_never(monkeypatch):
     bar.close()
     assert "bilateral" in buf.getvalue()
     quiet_buf = io.StringIO()
-    monkeypatch.setattr(cli_main, "_stderr_console",
+    monkeypatch.setattr(cli_main, "stderr_console",
                         lambda: Console(file=quiet_buf, force_terminal=True))
-    quiet = cli_main._ProgressBar(quiet=True)
+    quiet = cli_main.ProgressBar(quiet=True)
     clock[0] += 5
     quiet(1, 2, "x")
     assert quiet.bar is None and quiet_buf.getvalue() == ""
@@ -45,8 +45,8 @@ def test_bar_starts_after_delay_and_quiet_never(monkeypatch):
 def test_no_bar_when_stderr_is_not_a_terminal(monkeypatch):
     clock = _fake_clock(monkeypatch)
     buf = io.StringIO()
-    monkeypatch.setattr(cli_main, "_stderr_console", lambda: Console(file=buf, force_terminal=False))
-    bar = cli_main._ProgressBar(quiet=False)
+    monkeypatch.setattr(cli_main, "stderr_console", lambda: Console(file=buf, force_terminal=False))
+    bar = cli_main.ProgressBar(quiet=False)
     clock[0] += 5
     for done in (1, 2, 3):
         bar(done, 3, "bilateral")
@@ -78,7 +78,7 @@ def test_reports_reach_only_the_callback_of_their_block():
 
 def _terminal(monkeypatch) -> io.StringIO:
     buf = io.StringIO()
-    monkeypatch.setattr(cli_main, "_stderr_console", lambda: Console(file=buf, force_terminal=True))
+    monkeypatch.setattr(cli_main, "stderr_console", lambda: Console(file=buf, force_terminal=True))
     return buf
 
 

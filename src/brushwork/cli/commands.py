@@ -15,8 +15,8 @@ from pathlib import Path
 
 import click
 
-from .main import DEFAULT_DEMO, Mode, _ProgressBar, _stderr_console, cli
-from .options import _option, collect_overrides, guide_options, parameter_options
+from .app import DEFAULT_DEMO, Mode, ProgressBar, stderr_console, cli
+from .options import option_for, collect_overrides, guide_options, parameter_options
 
 def _registry():
     from .. import registry
@@ -169,7 +169,7 @@ def _technique_command(tech, preset: str | None, mode: Mode, *,
                      help="TOML file of the request: parameter values (top-level keys or a "
                           "[params] table), seed, [svg], [video] (see `brushwork show NAME "
                           "--json`)."),
-        _option(RenderRequest.info("seed")),
+        option_for(RenderRequest.info("seed")),
         *parameter_options(tech.params),
         *guide_options(tech.guides),
         *request_opts.options,
@@ -206,7 +206,7 @@ def _run(tech, preset, input: str, output: str, config, seed, values, guides, gi
         guides={k: v for k, v in guides.items() if v is not None}, svg=given["svg"] or None,
         video=video, config=layers)
     options = RunOptions.parse(given["run"])
-    bar = _ProgressBar(mode.quiet)
+    bar = ProgressBar(mode.quiet)
     try:
         result = run_file(request, input, output, options=options, progress=bar)
     finally:
@@ -222,7 +222,7 @@ def _run(tech, preset, input: str, output: str, config, seed, values, guides, gi
         note = f"wrote {result.output} ({result.strokes} strokes)"
     else:
         note = f"wrote {result.output}"
-    _stderr_console().print(note, style="dim", highlight=False, soft_wrap=True)
+    stderr_console().print(note, style="dim", highlight=False, soft_wrap=True)
 
 
 @cli.command("demo")
@@ -243,9 +243,11 @@ def demo_command(mode: Mode, spec: str, out_dir: Path, seed: int) -> None:
 
     tech, preset = _registry().resolve(spec)
     params = tech.resolve(preset)
-    _make_folder(out_dir)
+    from ..runner import make_folder
+
+    make_folder(out_dir)
     photo = as_float32(data.astronaut())
-    bar = _ProgressBar(mode.quiet)
+    bar = ProgressBar(mode.quiet)
     try:
         with reporting(bar):
             result = tech.run(photo, params, seed=seed)
@@ -260,10 +262,6 @@ def demo_command(mode: Mode, spec: str, out_dir: Path, seed: int) -> None:
         click.echo(str(p))
 
 
-def _make_folder(folder: Path) -> None:
-    from ..runner import make_folder
-
-    make_folder(folder)
 
 
 from . import video_commands  # noqa: E402,F401  (registers `brushwork coherence`)

@@ -14,7 +14,7 @@ from pathlib import Path
 
 import click
 
-from .main import Mode, _stderr_console, cli
+from .app import Mode, stderr_console, cli
 
 __all__ = ["gallery_command"]
 
@@ -87,15 +87,15 @@ def gallery_command(mode: Mode, out_dir: Path, photo: str, width: int, only: str
                     seed: int) -> None:
     """Every technique and preset on a bundled photo, with an index.html to compare them."""
     from ..io import images
-    from .commands import _make_folder
+    from ..runner import make_folder
 
     looks = list(_looks(only))  # unknown names fail before any work
-    _make_folder(out_dir)
+    make_folder(out_dir)
     img = _photo(photo, width)
     images.write_image(out_dir / "input.jpg", img, quality=92)
     cells = [("input.jpg", "input", f"scikit-image's {photo}, {img.shape[1]} x {img.shape[0]}",
               0.0)]
-    console = _stderr_console()
+    console = stderr_console()
     for i, (tech, preset) in enumerate(looks, 1):
         spec = tech.name + (f":{preset}" if preset else "")
         tick = time.perf_counter()

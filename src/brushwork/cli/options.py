@@ -12,7 +12,8 @@ import click
 
 from ..params import Params, ParamInfo
 
-__all__ = ["parameter_options", "guide_options", "collect_overrides", "option_name", "help_text"]
+__all__ = ["parameter_options", "option_for", "guide_options", "collect_overrides", "option_name",
+           "help_text"]
 
 
 def option_name(name: str) -> str:
@@ -45,7 +46,7 @@ class _ChoiceOf(click.Choice):
         return self.typed[super().convert(str(value), param, ctx)]
 
 
-def _option(info: ParamInfo) -> click.Option:
+def option_for(info: ParamInfo) -> click.Option:
     flag = option_name(info.name)
     if info.choices is not None:
         return click.Option([flag, info.name], type=_ChoiceOf(info.choices), default=None,
@@ -61,7 +62,7 @@ def _option(info: ParamInfo) -> click.Option:
 
 def parameter_options(model: type[Params]) -> list[click.Option]:
     """One click option per parameter; all default to None so only given ones override."""
-    return [_option(info) for info in model.describe()]
+    return [option_for(info) for info in model.describe()]
 
 
 def collect_overrides(model: type[Params], values: dict[str, Any]) -> dict[str, Any]:

@@ -19,7 +19,7 @@ from typing import Any
 
 import click
 
-from .options import _option
+from .options import option_for
 
 __all__ = ["RequestOptions", "request_options"]
 
@@ -30,7 +30,7 @@ _RUN_MEDIA = {"resume": "video", "job_dir": "video", "debug_dir": "image"}
 
 
 def _tagged(info, name: str, tag: str) -> click.Option:
-    opt = _option(dataclasses.replace(info, name=name))
+    opt = option_for(dataclasses.replace(info, name=name))
     opt.help = tag + (opt.help or "")
     return opt
 

@@ -10,8 +10,8 @@ import json
 
 import click
 
-from .main import Mode, _ProgressBar, cli
-from .options import _option, collect_overrides, parameter_options
+from .app import Mode, ProgressBar, cli
+from .options import option_for, collect_overrides, parameter_options
 
 __all__ = ["coherence_command"]
 
@@ -19,7 +19,7 @@ __all__ = ["coherence_command"]
 def _range_options():
     from ..request import VideoRequest
 
-    return [_option(VideoRequest.info(name)) for name in ("start", "stop", "fps")]
+    return [option_for(VideoRequest.info(name)) for name in ("start", "stop", "fps")]
 
 
 def _coherence_params():
@@ -56,7 +56,7 @@ def coherence_command(mode: Mode, original: str, stylized: str, as_json: bool, *
         raise click.UsageError(f"--stop ({stop}) must be after --start ({start})")
     params = _coherence_params().parse(collect_overrides(_coherence_params(), values))
     meter = CoherenceMeter(params)
-    bar = _ProgressBar(mode.quiet or as_json)
+    bar = ProgressBar(mode.quiet or as_json)
     with open_reader(original, start=start, stop=stop, fps=fps) as a, \
             open_reader(stylized, fps=fps) as b:
         na, nb = a.frame_count, b.frame_count

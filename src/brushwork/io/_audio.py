@@ -8,7 +8,7 @@ import os
 from fractions import Fraction
 
 from ..errors import InputError
-from .containers import _av, check_input
+from .containers import check_input, import_av
 from .images import _q, _reason
 
 __all__ = ["AudioTrack", "AUDIO_COPY_CODECS", "audio_format"]
@@ -26,7 +26,7 @@ class AudioTrack:
     with *trim*, what precedes *t0* is dropped (else kept, e.g. encoder priming)."""
 
     def __init__(self, path, t0: float, t1: float | None, trim: bool, output):
-        av = _av()
+        av = import_av()
         self._where = f"cannot copy the audio of {_q(path)}"
         fmt = audio_format(path)
         try:
@@ -78,7 +78,7 @@ class AudioTrack:
 
     def mux_until(self, t: float) -> None:
         """Mux the packets that start before *t* seconds."""
-        av = _av()
+        av = import_av()
         try:
             while True:
                 if self._next is None:

@@ -13,16 +13,18 @@ import stat
 from ..errors import InputError
 from .images import _reason, read_head
 
-__all__ = ["sniff_container", "is_video_file", "check_input"]
+__all__ = ["sniff_container", "is_video_file", "check_input", "import_av", "CONTAINER_NAMES"]
 
-_CONTAINERS = {"mov": "MP4/QuickTime", "matroska": "Matroska/WebM", "avi": "AVI",
+CONTAINER_NAMES = {"mov": "MP4/QuickTime", "matroska": "Matroska/WebM", "avi": "AVI",
                "mpegts": "MPEG-TS", "mpeg": "MPEG-PS", "flv": "FLV", "ogg": "Ogg", "asf": "ASF",
                "gif": "GIF", "yuv4mpegpipe": "Y4M"}
 _BMFF_BOXES = (b"ftyp", b"moov", b"mdat", b"free", b"skip", b"wide", b"pnot")
 _STILL_BRANDS = (b"heic", b"heix", b"mif1", b"avif")  # HEIF/AVIF still images
 
-def _av():
-    import av  # lazily: importing PyAV costs ~0.1 s
+
+def import_av():
+    """PyAV, imported on first use (importing it costs ~0.1 s)."""
+    import av
     return av
 
 

@@ -27,6 +27,8 @@ Bunny, 48 frames: medium 40.6 dB, fast 40.2 dB, veryfast 38.1 dB)."""
 class EncoderParams(Params):
     """H.264 settings of a video output (x264)."""
 
+    __technique__ = "video encoder"  # how errors name it
+
     crf: int = param(DEFAULT_CRF, "x264 quality of the output, 0 lossless to 51 (lower is "
                      "better and bigger).", ge=0, le=51)
     preset: Literal[X264_PRESETS] = param(  # type: ignore[valid-type]

@@ -35,7 +35,7 @@ def concat_video(files: list[tuple[Path, int]], out_path: Path, *, fps, audio, c
     """Join H.264 chunk files ``(path, first frame)`` into *out_path* with *audio*'s sound."""
     import av
 
-    from .images import _reason
+    from .paths import error_reason
     from ._audio import AudioTrack
     from .video import check_video_output_path
 
@@ -50,7 +50,7 @@ def concat_video(files: list[tuple[Path, int]], out_path: Path, *, fps, audio, c
                 bases.append(s.time_base)
                 delays.append(-_first_dts(c) * s.time_base)
     except (av.FFmpegError, OSError) as exc:
-        raise InputError(f"{where}: a chunk of the job is unreadable ({_reason(exc)}); run "
+        raise InputError(f"{where}: a chunk of the job is unreadable ({error_reason(exc)}); run "
                          "without --resume") from exc
     if len(set(heads)) > 1:
         _reencode(files, out_path, fps=fps, audio=audio, crf=crf, preset=preset)
@@ -89,7 +89,7 @@ def concat_video(files: list[tuple[Path, int]], out_path: Path, *, fps, audio, c
             os.fsync(f.fileno())
         os.replace(tmp, out_path)
     except (av.FFmpegError, OSError) as exc:
-        raise InputError(f"{where}: {_reason(exc)}") from exc
+        raise InputError(f"{where}: {error_reason(exc)}") from exc
     finally:
         for part in (track, out):
             if part is not None:

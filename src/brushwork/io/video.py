@@ -49,10 +49,10 @@ import numpy as np
 
 from ..errors import InputError, ParameterError
 from ..image import check_image, to_rgb
-from .encoding import DEFAULT_CRF, DEFAULT_PRESET, X264_PRESETS
+from .encoding import DEFAULT_CRF, DEFAULT_PRESET, X264_PRESETS, EncoderParams
 from ._audio import AUDIO_COPY_CODECS, AudioTrack, audio_format
-from .containers import _CONTAINERS, _av, check_input, is_video_file, sniff_container
-from .images import _check_target, _q, _reason
+from .containers import CONTAINER_NAMES, import_av, check_input, is_video_file, sniff_container
+from .paths import check_target, error_reason, quote_path
 from .sequences import (ImageSequenceReader, ImageSequenceWriter, as_fps, frame_range,
                         is_sequence_pattern)
 
@@ -102,7 +102,7 @@ class VideoReader:
     def __init__(self, path, *, start=None, stop=None):
         self.path = Path(os.fsdecode(path))
         self.start, self.stop = frame_range(start, stop)
-        self._where = f"cannot read {_q(path)}"
+        self._where = f"cannot read {quote_path(path)}"
         fmt = check_input(path, self._where)
         self._format = fmt
         self._container = self._open()
@@ -145,12 +145,12 @@ class VideoReader:
         return self._container.streams.video[0]
 
     def _open(self):
-        av = _av()
+        av = import_av()
         try:
             container = av.open(os.fspath(self.path), format=self._format)
         except (av.FFmpegError, OSError, ValueError) as exc:
-            raise InputError(f"{self._where}: corrupt or unreadable {_CONTAINERS[self._format]}"
-                             f" data ({_reason(exc)})") from exc
+            raise InputError(f"{self._where}: corrupt or unreadable {CONTAINER_NAMES[self._format]}"
+                             f" data ({error_reason(exc)})") from exc
         if not container.streams.video:
             audio = bool(container.streams.audio)
             container.close()
@@ -159,7 +159,7 @@ class VideoReader:
         return container
 
     def _decode(self):
-        av = _av()
+        av = import_av()
         index, seek = 0, self.start > 0
         try:
             while True:
@@ -187,7 +187,7 @@ class VideoReader:
                 self._container, index, seek = self._open(), 0, False
         except av.FFmpegError as exc:
             raise InputError(f"{self._where}: corrupt or truncated video data at frame {index} "
-                             f"({_reason(exc)})") from exc
+                             f"({error_reason(exc)})") from exc
 
     def _grid_index(self, frame) -> int | None:
         if frame.pts is None:
@@ -243,7 +243,7 @@ def check_video_output_path(path, *, source=None, overwrite: bool = True) -> tup
         Unknown extension; the output is one of *source*, a folder, or exists with
         ``overwrite=False``; the folder is missing or not writable.
     """
-    return _check_target(path, _OUT_FORMATS, "video ", _paths(source), overwrite)
+    return check_target(path, _OUT_FORMATS, "video ", _paths(source), overwrite)
 
 
 def _paths(source) -> list:
@@ -287,13 +287,12 @@ class VideoWriter:
                  preset: str = DEFAULT_PRESET, overwrite: bool = True):
         self.path, self._format = check_video_output_path(
             path, source=_paths(source) + _paths(audio_from), overwrite=overwrite)
-        self._where = f"cannot write {_q(path)}"
+        self._where = f"cannot write {quote_path(path)}"
         self.fps = as_fps(fps)
-        if isinstance(crf, bool) or not isinstance(crf, (int, np.integer)) or not 0 <= crf <= 51:
-            raise ParameterError(f"crf must be an integer in 0..51, got {crf!r}")
-        if preset not in X264_PRESETS:
-            raise ParameterError(f"preset must be one of {', '.join(X264_PRESETS)}; got {preset!r}")
-        self.crf, self.preset = int(crf), preset
+        if isinstance(crf, bool) or not isinstance(crf, (int, np.integer)):
+            raise ParameterError(f"video encoder: crf must be an integer, got {crf!r}")
+        enc = EncoderParams.parse(crf=int(crf), preset=preset)  # the ranges, declared once
+        self.crf, self.preset = enc.crf, enc.preset
         if audio_from is not None and not hasattr(audio_from, "has_audio"):
             audio_format(audio_from)  # a bad audio source fails now, before any work
         self._audio_from = audio_from
@@ -310,7 +309,7 @@ class VideoWriter:
         return self._audio is not None
 
     def _setup(self, h: int, w: int) -> None:
-        av = _av()
+        av = import_av()
         self._container = av.open(os.fspath(self._tmp), "w", format=self._format,
                                   options={"movflags": "+faststart"})
         s = self._container.add_stream("libx264", rate=self.fps,
@@ -341,7 +340,7 @@ class VideoWriter:
         if self.size is not None and (w, h) != self.size:
             raise InputError(f"{self._where}: frame {self.frames_written} is {w} x {h}, the "
                              f"video is {self.size[0]} x {self.size[1]}")
-        av = _av()
+        av = import_av()
         try:
             if self._container is None:
                 self._setup(h, w)
@@ -358,7 +357,7 @@ class VideoWriter:
                 self._audio.mux_until(float(self.frames_written / self.fps))
         except (av.FFmpegError, OSError) as exc:
             self.abort()
-            raise InputError(f"{self._where}: {_reason(exc)}") from exc
+            raise InputError(f"{self._where}: {error_reason(exc)}") from exc
         except BaseException:
             self.abort()
             raise
@@ -374,7 +373,7 @@ class VideoWriter:
         if not self.frames_written:
             self.abort()
             raise InputError(f"{self._where}: no frames were written")
-        av = _av()
+        av = import_av()
         try:
             self._mux(self._video.encode(None))
             if self._audio is not None:
@@ -386,7 +385,7 @@ class VideoWriter:
             os.replace(self._tmp, self.path)
         except (av.FFmpegError, OSError) as exc:
             self.abort()
-            raise InputError(f"{self._where}: {_reason(exc)}") from exc
+            raise InputError(f"{self._where}: {error_reason(exc)}") from exc
         except BaseException:
             self.abort()
             raise

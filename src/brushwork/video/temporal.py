@@ -19,7 +19,9 @@ A *stylizer* turns a stream of original frames into stylized frames.  It has
     ``Generator``'s ``bit_generator.state``).
 
 A stylizer never reads files and never estimates flow: the driver
-(:func:`brushwork.video.driver.render_video`) owns I/O, flow, scene cuts, progress and resume.
+(:mod:`brushwork.video.driver`: plan, render_shot, assemble) owns I/O, flow, scene cuts,
+progress and resume.  Each shot gets a stylizer of its own (``first_index`` its first frame),
+so shots can be rendered apart; ``reset`` must therefore not depend on earlier shots.
 Frames are contract images (float32 RGB in [0, 1]); what a stylizer returns is checked and
 made RGB.  The driver copies each returned frame before encoding it in the background.
 
@@ -85,16 +87,24 @@ class TemporalMethod:
     coherent: bool
     references: tuple = ()
 
-    def create(self, technique, params: Params | None = None, options=None, *, seed: int = 0,
-               first_index: int = 0) -> Stylizer:
-        """A stylizer of this method for *technique* (a Technique) with its *params*."""
+    def check(self, technique) -> None:
+        """ParameterError unless this method applies to *technique*'s kind."""
         if technique.kind not in self.kinds:
             raise ParameterError(f"temporal method '{self.name}' applies to {'/'.join(self.kinds)}"
                                  f" techniques; '{technique.name}' is a {technique.kind} technique")
+
+    def options(self, options=None) -> Params:
+        """The method's parameters validated (a Params, a mapping or None)."""
+        return options if isinstance(options, self.params) else \
+            self.params.from_call(options, {})
+
+    def create(self, technique, params: Params | None = None, options=None, *, seed: int = 0,
+               first_index: int = 0) -> Stylizer:
+        """A stylizer of this method for *technique* (a Technique) with its *params*."""
+        self.check(technique)
         p = params if params is not None else technique.params()
-        opts = self.params.from_call(options, {}) if not isinstance(options, self.params) \
-            else options
-        return self.cls(technique, p, opts, seed=int(seed), first_index=int(first_index))
+        return self.cls(technique, p, self.options(options), seed=int(seed),
+                        first_index=int(first_index))
 
 
 _METHODS: dict[str, TemporalMethod] = {}
