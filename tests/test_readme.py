@@ -24,3 +24,43 @@ def test_readme_lists_technique_and_presets(name):
 
 def test_readme_names_the_two_commands():
     assert "make demo" in README and "make test" in README
+
+
+def _python_blocks() -> list[str]:
+    blocks, inside = [], None
+    for line in README.splitlines():
+        if inside is None and line.strip() == "```python":
+            inside = []
+        elif inside is not None and line.strip() == "```":
+            blocks.append("\n".join(inside))
+            inside = None
+        elif inside is not None:
+            inside.append(line)
+    return blocks
+
+
+def test_readme_python_examples_run(tmp_path, monkeypatch):
+    """Every Python block of the README runs as written (in a folder holding the demo photo,
+    and, for the video example, a short real clip named as in the README)."""
+    import cv2
+    from skimage import data
+
+    from brushwork.io.images import write_image
+    from brushwork.io.video import VideoReader, VideoWriter
+    from helpers import clip
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "brushwork-demo").mkdir()
+    write_image(tmp_path / "brushwork-demo" / "input.png",
+                data.astronaut()[::4, ::4].astype("float32") / 255)
+    with VideoReader(clip("bigbuckbunny.mp4"), stop=8) as r, \
+            VideoWriter(tmp_path / "clip.mp4", fps=r.fps, audio_from=r) as w:
+        for f in r:
+            w.write(cv2.resize(f, (96, 54), interpolation=cv2.INTER_AREA))
+    blocks = _python_blocks()
+    assert len(blocks) >= 3
+    namespace: dict = {}
+    for code in blocks:
+        exec(compile(code, "README.md", "exec"), namespace)  # later blocks use earlier names
+    assert (tmp_path / "toon.png").exists() and (tmp_path / "toon.json").exists()
+    assert (tmp_path / "toon.mp4").exists() and namespace["result"].frames == 8
