@@ -122,3 +122,20 @@ def test_one_shot_one_renderer_and_a_planned_job_is_not_replanned_under_it(three
     wrong = plan(changed, three_shots, tmp_path / "x.mp4", job_dir=tmp_path / "job2")
     with pytest.raises(InputError, match="holds no plan of this render"):
         render_shot(type(wrong)(**{**wrong.__dict__, "job_dir": p.job_dir}), 0)
+
+
+@pytest.mark.parametrize("spec, temporal", [("litwinowicz", "hays-essa"),
+                                            ("litwinowicz", "litwinowicz"),
+                                            ("hertzmann", "paint-over"), ("dog", "per-frame")])
+def test_every_temporal_method_renders_a_shot_alone_as_in_sequence(three_shots, tmp_path, spec,
+                                                                   temporal):
+    """A shot's stylizer is made for the shot: nothing of the shots before it leaks in."""
+    request = RenderRequest.build(spec, seed=5, video={
+        "temporal": temporal, "driver": {"chunk_frames": 4}, "cuts": {"min_shot_length": 4}})
+    render(request, three_shots, target(tmp_path, "seq"))
+    whole = frames(tmp_path / "seq")
+    p = plan(request, three_shots, target(tmp_path, "o"), job_dir=tmp_path / "job")
+    chunks = render_shot(p, 1)  # alone, before shot 0
+    alone = [read_image(f) for c in chunks for f in sorted(c.iterdir())]
+    assert len(alone) == 9
+    assert all(np.array_equal(a, b) for a, b in zip(alone, whole[9:18]))
