@@ -1,7 +1,7 @@
 """The ``brushwork`` click group and what every sub-command shares: the mode (quiet,
 traceback), the progress bar and the stderr console.
 
-Sub-command modules (:mod:`.commands`, :mod:`.video_commands`, :mod:`.gallery`) import this
+Sub-command modules (:mod:`.commands`, :mod:`.coherence`, :mod:`.gallery`) import this
 module and register on :data:`cli`; :mod:`.main` imports them and runs the group, so imports
 only go one way (main -> commands -> app).
 """

@@ -1,5 +1,5 @@
 """The sub-commands: ``list``, ``show``, ``run``, ``demo`` (and ``coherence``, from
-:mod:`.video_commands`, and ``gallery``).
+:mod:`.coherence`, and ``gallery``).
 
 ``run`` turns its options into a :class:`~brushwork.request.RenderRequest` and hands it to
 :func:`brushwork.runner.run_file`, which renders an image or, for an input whose content is
@@ -264,5 +264,5 @@ def demo_command(mode: Mode, spec: str, out_dir: Path, seed: int) -> None:
 
 
 
-from . import video_commands  # noqa: E402,F401  (registers `brushwork coherence`)
+from . import coherence  # noqa: E402,F401  (registers `brushwork coherence`)
 from . import gallery  # noqa: E402,F401  (registers `brushwork gallery`)
