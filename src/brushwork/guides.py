@@ -21,9 +21,10 @@ orientation
     (:func:`brushwork.fields.orientation_to_color`: hue = angle mod 180 degrees, black =
     unknown), so a debug view can be edited and fed back.  Transparent pixels (alpha below
     0.5) are unknown: a few guide curves drawn on a transparent layer are interpolated into a
-    whole field by the painters (:func:`brushwork.strokes.orientation.guide_field`).
+    whole field by the painters (:func:`brushwork.fields.orientation.guide_field`).
 emphasis
-    A grey image (colour is averaged to grey), bright where detail should go.
+    A grey image (colour is averaged to grey), bright where detail should go; a painter given
+    the array checks it with :func:`check_mask`.
 placements
     A JSON file (passed on as its path; the painter reads and checks it).
 
@@ -43,7 +44,8 @@ import numpy as np
 
 from .errors import InputError
 
-__all__ = ["Guide", "GUIDES", "guides_of", "read_guide", "read_orientation", "read_emphasis"]
+__all__ = ["Guide", "GUIDES", "guides_of", "read_guide", "read_orientation", "read_emphasis",
+           "check_mask"]
 
 _ASPECT_TOLERANCE = 0.02  # relative difference of width/height accepted before resizing
 _GREY_SPREAD = 0.04       # a picture whose channels never differ by more than this is grey
@@ -156,6 +158,28 @@ GUIDES: dict[str, Guide] = {g.name: g for g in (
           "these strokes, semi-automatically.", _read_placements),
 )}
 """Every kind of user guidance, by keyword."""
+
+
+def check_mask(mask, shape: tuple[int, int], *, name: str = "emphasis") -> np.ndarray:
+    """A user mask as ``(H, W)`` float32 in [0, 1] (RGB masks are averaged over channels).
+
+    Raises
+    ------
+    InputError
+        Wrong size, non-float dtype, NaN or values outside [0, 1].
+    """
+    arr = np.asarray(mask)
+    if arr.dtype.kind != "f":
+        raise InputError(f"{name} must be a float image in [0, 1], got dtype {arr.dtype} "
+                         "(convert with brushwork.as_float32)")
+    if arr.ndim == 3 and arr.shape[2] == 3:
+        arr = arr.mean(axis=2)
+    if arr.shape != tuple(shape):
+        raise InputError(f"{name} must be a {shape[0]}x{shape[1]} grey image (the size of the input), "
+                         f"got shape {np.shape(mask)}")
+    if not np.isfinite(arr).all() or arr.min() < 0.0 or arr.max() > 1.0:
+        raise InputError(f"{name} values must be finite and in [0, 1]")
+    return np.ascontiguousarray(arr, dtype=np.float32)
 
 
 def guides_of(fn: Callable[..., Any]) -> tuple[str, ...]:

@@ -7,8 +7,8 @@ Functions here never modify their input.
 
 Colour conversions follow IEC 61966-2-1 (sRGB) and CIE 1976 L*a*b* with the D65 white, in
 float32 numba kernels; the transfer curves and the cube root come from finely sampled tables
-(error below 1e-5, see ``brushwork._kernels.tables``).  Lab uses the usual ranges: L in [0, 100], a and b roughly
-in [-128, 128].
+(error below 1e-5, see ``brushwork._colour_kernels.tables``).  Lab uses the usual ranges:
+L in [0, 100], a and b roughly in [-128, 128].
 """
 
 from __future__ import annotations
@@ -150,10 +150,10 @@ def linear_to_srgb(image: np.ndarray) -> np.ndarray:
 
 
 def _map(img: np.ndarray, table: str) -> np.ndarray:
-    from . import _kernels  # numba loads lazily so `brushwork --help` stays instant
+    from . import _colour_kernels  # numba loads lazily so `brushwork --help` stays instant
 
     out = np.empty_like(img)
-    _kernels.map_table(img, out, _kernels.tables()[table])
+    _colour_kernels.map_table(img, out, _colour_kernels.tables()[table])
     return out
 
 
@@ -163,7 +163,7 @@ def rgb_to_lab(image: np.ndarray, *, planar: bool = False) -> np.ndarray:
     Gray input is treated as R = G = B.  The result is ``(H, W, 3)``, or ``(3, H, W)`` with
     ``planar=True`` (the layout the filters' kernels work in).
     """
-    from . import _kernels
+    from . import _colour_kernels
 
     img = check_image(image)
     if img.ndim == 2:
@@ -171,8 +171,8 @@ def rgb_to_lab(image: np.ndarray, *, planar: bool = False) -> np.ndarray:
     else:
         rgb = np.ascontiguousarray(img.transpose(2, 0, 1))
     out = np.empty_like(rgb)
-    t = _kernels.tables()
-    _kernels.rgb_to_lab(rgb, out, t["decode"], t["lab_f"], t["to_xyz_n"])
+    t = _colour_kernels.tables()
+    _colour_kernels.rgb_to_lab(rgb, out, t["decode"], t["lab_f"], t["to_xyz_n"])
     return out if planar else _interleave(out)
 
 
@@ -181,7 +181,7 @@ def lab_to_rgb(lab: np.ndarray, *, planar: bool = False) -> np.ndarray:
 
     *lab* is ``(H, W, 3)``, or ``(3, H, W)`` with ``planar=True``.
     """
-    from . import _kernels
+    from . import _colour_kernels
 
     arr = np.asarray(lab)
     shape_ok = arr.ndim == 3 and arr.shape[0 if planar else 2] == 3
@@ -192,8 +192,8 @@ def lab_to_rgb(lab: np.ndarray, *, planar: bool = False) -> np.ndarray:
     if not np.isfinite(view).all():
         raise InputError("Lab array contains NaN or infinite values")
     out = np.empty_like(view)
-    t = _kernels.tables()
-    _kernels.lab_to_rgb(view, out, t["encode"], t["from_xyz_n"])
+    t = _colour_kernels.tables()
+    _colour_kernels.lab_to_rgb(view, out, t["encode"], t["from_xyz_n"])
     return _interleave(out)
 
 

@@ -110,6 +110,7 @@ class Technique:
     stochastic: bool = field(default=False)
     render: Callable[..., Any] | None = field(default=None)
     guides: tuple[str, ...] = field(default=())
+    painting: Callable[..., Any] | None = field(default=None)
 
     @functools.cached_property
     def presets(self) -> dict[str, Preset]:
@@ -152,29 +153,35 @@ class Technique:
         """Call the technique on a contract array and return the stylized image.
 
         A stroke technique paints a stroke set (:meth:`paint`), which its renderer turns into
-        the picture.  *guides* are user guidance arrays the technique accepts
+        the picture; one that also composites its picture while painting (its *painting*
+        function, e.g. Hertzmann's layers) hands that picture to the renderer as ``canvas=``,
+        so it is not painted twice.  *guides* are user guidance arrays the technique accepts
         (:attr:`guides`, :mod:`brushwork.guides`).
         """
-        result = self.paint(image, params, seed=seed, **guides)
-        if self.kind == "strokes":
-            params = params if params is not None else self.params()
-            return self.render(result, params, seed=seed, source=image)
-        return result
+        if self.kind != "strokes":
+            return self.paint(image, params, seed=seed, **guides)
+        params = params if params is not None else self.params()
+        if self.painting is not None:
+            strokes, canvas = self._call(self.painting, image, params, seed, guides)
+            return self.render(strokes, params, seed=seed, source=image, canvas=canvas)
+        strokes = self.paint(image, params, seed=seed, **guides)
+        return self.render(strokes, params, seed=seed, source=image)
 
     def paint(self, image: np.ndarray, params: Params | None = None, *, seed=None,
               **guides: Any) -> Any:
         """The technique's own result: the image for filters, the stroke set for painters."""
         params = params if params is not None else self.params()
+        return self._call(self.fn, image, params, seed, guides)
+
+    def _call(self, fn: Callable[..., Any], image, params: Params, seed, guides: dict) -> Any:
         unknown = [g for g in guides if g not in self.guides]
         if unknown:
-            from .errors import ParameterError
-
             raise ParameterError(f"{self.name} takes no {' or '.join(unknown)} guide; it takes "
                                  f"{', '.join(self.guides) or 'none'}")
         given = {k: v for k, v in guides.items() if v is not None}
         if self.stochastic:
-            return self.fn(image, params, seed=seed, **given)
-        return self.fn(image, params, **given)
+            return fn(image, params, seed=seed, **given)
+        return fn(image, params, **given)
 
 
 def register(
@@ -184,6 +191,7 @@ def register(
     kind: str = "image",
     references: list[Reference] | tuple[Reference, ...] = (),
     render: Callable[..., Any] | None = None,
+    painting: Callable[..., Any] | None = None,
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """Class the decorated function as technique *name*; returns the function unchanged.
 
@@ -195,12 +203,16 @@ def register(
     A ``kind="strokes"`` technique returns a :class:`~brushwork.strokes.StrokeSet` and names its
     *render* function, ``render(strokes, params, *, seed, source) -> image`` (``source`` is the
     input photo), which :meth:`Technique.run` applies; front ends export the stroke set itself
-    as SVG or JSON.
+    as SVG or JSON.  A painter that composites its picture anyway may name a *painting*
+    function too: the technique's arguments, returning ``(strokes, picture)``; ``run`` then
+    calls ``render(strokes, params, seed=, source=, canvas=picture)``.
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
     if (kind == "strokes") != (render is not None):
         raise ValueError("a 'strokes' technique needs a render function, and only it takes one")
+    if painting is not None and kind != "strokes":
+        raise ValueError("only a 'strokes' technique takes a painting function")
     if not (isinstance(params, type) and issubclass(params, Params)):
         raise TypeError("params must be a Params subclass")
 
@@ -219,7 +231,7 @@ def register(
         stochastic = "seed" in inspect.signature(fn).parameters
         params.__technique__ = name
         _REGISTRY[name] = Technique(name, fn, params, kind, summary, tuple(references), stochastic,
-                                    render, guides_of(fn))
+                                    render, guides_of(fn), painting)
         return fn
 
     return decorate

@@ -7,7 +7,7 @@ import pytest
 import brushwork
 from brushwork import ParameterError, debug
 from brushwork.filters import diffusion as D
-from brushwork.filters.dog import gaussian_blur
+from brushwork.fields.blur import gaussian_blur
 from brushwork.progress import reporting
 
 METHODS = ["perona-malik", "mean-curvature", "shock", "constrained-mean-curvature"]

@@ -10,8 +10,9 @@ from skimage.measure import label
 import brushwork
 from brushwork import InputError, ParameterError, debug
 from brushwork.fields import edge_tangent_flow, structure_tensor, tensor_eigen
-from brushwork.filters.dog import (dog_response, dog_smooth_threshold, gaussian_blur, hatch_threshold,
-                                   soft_threshold, xdog, xdog_sharpen)
+from brushwork.fields.blur import gaussian_blur
+from brushwork.filters.isotropic_dog import (dog_response, dog_smooth_threshold, hatch_threshold,
+                                             isotropic_xdog as xdog, soft_threshold, xdog_sharpen)
 from brushwork.filters.flow_dog import (KANG_SCALE, coherent_lines, dog_profile, flow_dog, flow_smooth,
                                         flow_xdog, gradient_dog, kang_threshold)
 from helpers import rings

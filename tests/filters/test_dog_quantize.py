@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from brushwork.errors import ParameterError
-from brushwork.filters.dog import dog_smooth_threshold
+from brushwork.filters.isotropic_dog import dog_smooth_threshold
 from brushwork.filters.quantize import quantize_luminance
 
 

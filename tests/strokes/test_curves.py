@@ -151,7 +151,7 @@ def test_alpha_and_tolerance_checked():
 
 
 def test_kernel_curve_codes_follow_the_model():
-    from brushwork.strokes import CURVES, _kernels
+    from brushwork.strokes import CURVES, _curves_kernels as _kernels
 
     assert (_kernels.POLYLINE, _kernels.CATMULL_ROM, _kernels.BSPLINE) == tuple(
         CURVES.index(k) for k in ("polyline", "catmull-rom", "bspline"))

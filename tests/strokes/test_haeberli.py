@@ -7,10 +7,10 @@ import pytest
 
 from brushwork.errors import InputError, ParameterError
 from brushwork.fields import gradient_magnitude
-from brushwork.filters.dog import gaussian_blur
+from brushwork.fields.blur import gaussian_blur
 from brushwork.strokes import rasterize, render_strokes
 from brushwork.strokes.haeberli import HaeberliParams, haeberli, paint_by_numbers
-from brushwork.strokes.orientation import gradient_tangent
+from brushwork.fields.orientation import gradient_tangent
 
 PLACEMENTS = [
     {"position": [20, 30], "size": 12, "order": 2},

@@ -168,7 +168,7 @@ def test_parameter_errors(astronaut):
 
 
 def test_coverage_stamp_matches_a_brute_force_capsule():
-    from brushwork.strokes import _painter_kernels as K
+    from brushwork.strokes import _litwinowicz_kernels as K
 
     rng = np.random.default_rng(0)
     y, x = np.mgrid[:40, :40].astype(np.float64)

@@ -7,9 +7,9 @@ import scipy.sparse.linalg as sla
 
 from brushwork.errors import InputError
 from brushwork.fields import sobel_gradients
-from brushwork.filters.dog import gaussian_blur
-from brushwork.strokes.orientation import (check_mask, fill_orientation, gradient_tangent, guide_field,
-                                           stroke_orientation)
+from brushwork.fields.blur import gaussian_blur
+from brushwork.fields.orientation import fill_orientation, gradient_tangent, guide_field, stroke_orientation
+from brushwork.guides import check_mask
 
 
 def _angle_between(a, b):

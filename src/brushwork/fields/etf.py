@@ -26,7 +26,7 @@ from ..errors import ParameterError
 from ..image import luma
 from .gradients import sobel_gradients
 
-# numba is imported inside the functions (from . import _kernels): `import numba` costs
+# numba is imported inside the functions (from . import _etf_kernels): `import numba` costs
 # ~0.4 s and the CLI imports this module to build its --help.
 
 __all__ = ["edge_tangent_flow", "ETF", "initial_tangents"]
@@ -156,7 +156,7 @@ def edge_tangent_flow(
        J. E. Kyprianidis, "Artistic Stylization of Images and Video", Eurographics 2011
        tutorial.
     """
-    from . import _kernels
+    from . import _etf_kernels
 
     r = _check_int(radius, "radius", 1, 32)
     n_iter = _check_int(iterations, "iterations", 0, 10)
@@ -181,7 +181,7 @@ def edge_tangent_flow(
         ny = np.empty_like(ty)
         for _ in range(n_iter):
             for dys, hws in passes:
-                _kernels.etf_pass(tx, ty, p, q, dys, hws, nx, ny)
+                _etf_kernels.etf_pass(tx, ty, p, q, dys, hws, nx, ny)
                 tx, nx = nx, tx
                 ty, ny = ny, ty
 

@@ -33,13 +33,15 @@ from ..image import check_image
 # cv2 is imported inside the functions: importing it costs ~0.1 s, and the CLI imports this
 # module to build its --help.
 
-__all__ = ["sobel_gradients", "gaussian_gradients", "gradient_magnitude", "BORDER"]
+__all__ = ["sobel_gradients", "gaussian_gradients", "gradient_magnitude", "image_gradients",
+           "check_sigma", "BORDER"]
 
 BORDER = 4  # cv2.BORDER_REFLECT_101, written as a number so this module needs no cv2 at import
 _DERIVATIVES = ("sobel", "gaussian")
 
 
-def _check_sigma(sigma, name: str = "sigma", *, allow_zero: bool = False) -> float:
+def check_sigma(sigma, name: str = "sigma", *, allow_zero: bool = False) -> float:
+    """*sigma* as a float in (0, 256] (or [0, 256] with *allow_zero*), else ParameterError."""
     try:
         value = float(sigma)
     except (TypeError, ValueError):
@@ -143,7 +145,7 @@ def gaussian_gradients(image: np.ndarray, sigma: float = 1.0) -> tuple[np.ndarra
     import cv2
 
     img = check_image(image)
-    s = _check_sigma(sigma)
+    s = check_sigma(sigma)
     smooth, deriv = _gaussian_kernels(s)
     gx = cv2.sepFilter2D(img, cv2.CV_32F, deriv, smooth, borderType=BORDER)
     gy = cv2.sepFilter2D(img, cv2.CV_32F, smooth, deriv, borderType=BORDER)

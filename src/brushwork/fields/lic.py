@@ -73,7 +73,7 @@ def line_integral_convolution(field: np.ndarray, *, length: int = 15, noise=None
     .. [1] B. Cabral and L. C. Leedom, "Imaging vector fields using line integral convolution",
        Proc. SIGGRAPH 1993, pp. 263-270.
     """
-    from . import _kernels
+    from . import _lic_kernels
 
     arr = _check_field(field)
     h, w, _ = arr.shape
@@ -99,7 +99,7 @@ def line_integral_convolution(field: np.ndarray, *, length: int = 15, noise=None
     fx = np.ascontiguousarray(arr[..., 0] * inv)
     fy = np.ascontiguousarray(arr[..., 1] * inv)
     out = np.empty((h, w), dtype=np.float32)
-    _kernels.lic(fx, fy, tex, int(steps), out)
+    _lic_kernels.lic(fx, fy, tex, int(steps), out)
 
     lo, hi = np.percentile(out, [0.5, 99.5])
     if not hi - lo > 1e-12:

@@ -19,7 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..errors import InputError
-from .gradients import BORDER, _check_sigma, image_gradients
+from .gradients import BORDER, check_sigma, image_gradients
 
 # numba (and cv2) are imported inside the functions: `import numba` costs ~0.4 s and the CLI
 # imports this module to build its --help.
@@ -72,15 +72,15 @@ def structure_tensor(
     """
     import cv2
 
-    from . import _kernels
+    from . import _structure_tensor_kernels
 
-    smooth = _check_sigma(sigma_smooth, "sigma_smooth", allow_zero=True)
+    smooth = check_sigma(sigma_smooth, "sigma_smooth", allow_zero=True)
     gx, gy = image_gradients(image, derivative, sigma_derivative)
     if gx.ndim == 2:
         gx = gx[:, :, None]
         gy = gy[:, :, None]
     tensor = np.empty(gx.shape[:2] + (3,), dtype=np.float32)
-    _kernels.tensor_from_gradients(gx, gy, tensor)
+    _structure_tensor_kernels.tensor_from_gradients(gx, gy, tensor)
     if smooth > 0.0:
         tensor = cv2.GaussianBlur(tensor, (0, 0), smooth, sigmaY=smooth, borderType=BORDER)
     return np.ascontiguousarray(tensor)
@@ -165,7 +165,7 @@ def tensor_eigen(tensor: np.ndarray) -> TensorEigen:
     .. [2] J. Bigün and G. H. Granlund, "Optimal orientation detection of linear symmetry",
        ICCV 1987.
     """
-    from . import _kernels
+    from . import _structure_tensor_kernels
 
     arr = np.asarray(tensor)
     if arr.ndim != 3 or arr.shape[2] != 3 or arr.dtype.kind != "f":
@@ -178,5 +178,5 @@ def tensor_eigen(tensor: np.ndarray) -> TensorEigen:
     lam2 = np.empty((h, w), dtype=np.float32)
     tangent = np.empty((h, w, 2), dtype=np.float32)
     aniso = np.empty((h, w), dtype=np.float32)
-    _kernels.tensor_eigen(arr, lam1, lam2, tangent, aniso)
+    _structure_tensor_kernels.tensor_eigen(arr, lam1, lam2, tangent, aniso)
     return TensorEigen(lam1, lam2, tangent, aniso)

@@ -21,7 +21,7 @@ from __future__ import annotations
 import numpy as np
 
 from ..jit import kernel, parallel_kernel, prange
-from ._kernels import normalize_padded_row, normalize_row
+from ._separable_bilateral_kernels import normalize_padded_row, normalize_row
 
 
 @kernel(inline="always")

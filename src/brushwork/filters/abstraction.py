@@ -23,7 +23,7 @@ from ..params import param
 from ..progress import report
 from ..registry import Reference, register
 from .bilateral import xy_separable_bilateral_lab
-from .dog import dog_smooth_threshold
+from .isotropic_dog import dog_smooth_threshold
 from .quantize import WINNEMOLLER_2006, QuantizationParams
 
 __all__ = ["AbstractionParams", "abstraction", "abstraction_pipeline"]

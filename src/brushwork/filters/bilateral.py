@@ -35,8 +35,8 @@ from ..image import check_image, lab_to_rgb, luma, rgb_to_lab, to_rgb
 from ..params import Params, param
 from ..progress import report
 from ..registry import Reference, register
-from .oriented_bilateral import (_check_lab, _check_run, _padded, _radius, flow_bilateral_lab,
-                                 oriented_bilateral_lab)
+from .oriented_bilateral import (bilateral_radius, check_lab, check_run, flow_bilateral_lab,
+                                 oriented_bilateral_lab, padded_copy)
 
 __all__ = ["xy_separable_bilateral_lab", "gaussian_spatial_kernel", "range_weight_table",
            "full_bilateral_lab", "oriented_bilateral_lab", "flow_bilateral_lab",
@@ -120,7 +120,7 @@ def xy_separable_bilateral_lab(lab: np.ndarray, *, sigma_d: float, sigma_r: floa
     .. [2] C. Tomasi and R. Manduchi. "Bilateral filtering for gray and color images".
        ICCV, 1998.
     """
-    from . import _kernels  # numba loads lazily so `brushwork --help` stays instant
+    from . import _separable_bilateral_kernels  # numba loads lazily: `brushwork --help` stays instant
 
     arr = np.asarray(lab)
     axis = 0 if planar else 2
@@ -135,8 +135,8 @@ def xy_separable_bilateral_lab(lab: np.ndarray, *, sigma_d: float, sigma_r: floa
     out = np.array(np.moveaxis(arr, axis, 0), dtype=np.float32, order="C", copy=True)
     tmp = np.empty_like(out)
     for it in range(iterations):
-        _kernels.bilateral_rows(out, tmp, spatial, lut, scale)
-        _kernels.bilateral_cols(tmp, out, spatial, lut, scale)
+        _separable_bilateral_kernels.bilateral_rows(out, tmp, spatial, lut, scale)
+        _separable_bilateral_kernels.bilateral_cols(tmp, out, spatial, lut, scale)
         if on_iteration is not None:
             on_iteration(it + 1, out)
         report(it + 1, iterations, "bilateral")
@@ -145,7 +145,7 @@ def xy_separable_bilateral_lab(lab: np.ndarray, *, sigma_d: float, sigma_r: floa
 
 def full_bilateral_spatial(sigma_d: float) -> np.ndarray:
     """``(2r + 1, 2r + 1)`` spatial weights ``G(|x|)`` on the disk ``|x| <= r = ceil(2 sigma_d)``, 0 outside."""
-    r = _radius(float(sigma_d))
+    r = bilateral_radius(float(sigma_d))
     i = np.arange(-r, r + 1, dtype=np.float64)
     d2 = i[:, None] ** 2 + i[None, :] ** 2
     weights = np.exp(-d2 / (2.0 * sigma_d * sigma_d))
@@ -189,14 +189,14 @@ def full_bilateral_lab(lab: np.ndarray, *, sigma_d: float, sigma_r: float, itera
     """
     from . import _bilateral_kernels as k
 
-    arr = _check_lab(lab)
-    n = _check_run(sigma_d, sigma_r, iterations)
+    arr = check_lab(lab)
+    n = check_run(sigma_d, sigma_r, iterations)
     spatial = full_bilateral_spatial(float(sigma_d))
     r = (spatial.shape[0] - 1) // 2
     inv_r = np.float32(1.0 / (2.0 * float(sigma_r) ** 2))
     out = np.array(arr, dtype=np.float32, order="C", copy=True)
     for it in range(n):
-        k.bilateral_full(_padded(out, r), out, spatial, inv_r)
+        k.bilateral_full(padded_copy(out, r), out, spatial, inv_r)
         if on_iteration is not None:
             on_iteration(it + 1, out)
         report(it + 1, n, "bilateral")

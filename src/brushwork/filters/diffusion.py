@@ -171,7 +171,7 @@ def smoothed_laplacian(guide: np.ndarray, sigma: float) -> np.ndarray:
     """``Laplacian(G_sigma * guide)`` (5-point stencil) of a padded guide's interior."""
     import cv2
 
-    from .dog import gaussian_blur
+    from ..fields.blur import gaussian_blur
 
     blurred = gaussian_blur(np.ascontiguousarray(guide[1:-1, 1:-1]), sigma)
     return cv2.Laplacian(blurred, cv2.CV_32F, ksize=1, borderType=cv2.BORDER_REPLICATE)

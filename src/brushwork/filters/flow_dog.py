@@ -13,10 +13,11 @@ minor eigenvectors of the smoothed structure tensor, :func:`brushwork.fields.ten
    ``t`` through ``x``, parametrised by arc length;
 3. a threshold: Kang's binary ``H~ = 0`` if ``H < 0`` and ``1 + tanh(H) < tau``, else 1
    (:func:`kang_threshold`), or Winnemöller's smooth one, ``1`` where ``H >= epsilon`` else
-   ``1 + tanh(phi_e (H - epsilon))`` (:func:`brushwork.filters.dog.soft_threshold`).
+   ``1 + tanh(phi_e (H - epsilon))`` (:func:`brushwork.filters.isotropic_dog.soft_threshold`).
 
 The public functions take a precomputed tangent field, so a pipeline that also uses the field
-for smoothing computes it once.  Borders replicate the edge pixel across the flow; stream lines
+for smoothing computes it once; :func:`etf_tangent` and :func:`tensor_tangent` compute the two
+kinds of field (with their debug views) for the line-drawing techniques.  Borders replicate the edge pixel across the flow; stream lines
 stop at the border (their weights are renormalised).
 """
 
@@ -28,16 +29,32 @@ import numpy as np
 
 from .. import debug
 from ..errors import InputError, ParameterError
+from ..fields import edge_tangent_flow, structure_tensor, tensor_eigen
 from ..image import check_channel
 from ..progress import report
-from .dog import SIGMA_RATIO, _finite, _positive, _ratio, soft_threshold
+from .isotropic_dog import SIGMA_RATIO, finite_number, positive_number, sigma_ratio, soft_threshold
 
 __all__ = ["gradient_dog", "flow_smooth", "flow_dog", "flow_xdog", "kang_threshold",
-           "coherent_lines", "dog_profile", "KANG_SCALE"]
+           "coherent_lines", "dog_profile", "etf_tangent", "tensor_tangent", "KANG_SCALE"]
 
 _DOG_PRECISION = 3.0   # the profile reaches 3 surround sigmas (xdog-demo's precision_e)
 _FLOW_PRECISION = 2.0  # stream lines reach 2 sigma_m each way (flowabs, xdog-demo)
 KANG_SCALE = 255.0     # coherent_lines works on gray levels 0..255 like Kang's implementation
+
+
+def tensor_tangent(image: np.ndarray, sigma: float) -> np.ndarray:
+    """Minor eigenvectors of the structure tensor of *image* smoothed by *sigma* (debug view
+    ``tensor-flow``): the flow of the separable FDoG and the flow-based XDoG."""
+    tangent = tensor_eigen(structure_tensor(image, sigma_smooth=sigma)).tangent
+    debug.view("tensor-flow", tangent, "flow")
+    return tangent
+
+
+def etf_tangent(image: np.ndarray, radius: int, iterations: int, eta: float = 1.0) -> np.ndarray:
+    """Kang's edge tangent flow of *image* (debug view ``etf``): the flow of the FDoG."""
+    tangent = edge_tangent_flow(image, radius=radius, iterations=iterations, eta=eta).tangent
+    debug.view("etf", tangent, "flow")
+    return tangent
 
 
 def _check_tangent(tangent, shape) -> np.ndarray:
@@ -106,8 +123,8 @@ def gradient_dog(luminance: np.ndarray, tangent: np.ndarray, *, sigma_e: float, 
     """
     arr = check_channel(luminance, name="FDoG input")
     field = _check_tangent(tangent, arr.shape)
-    s = _positive(sigma_e, "sigma_e")
-    return _across(arr, field, dog_profile(s, _ratio(k), 1.0, _finite(tau, "tau", 0.0)))
+    s = positive_number(sigma_e, "sigma_e")
+    return _across(arr, field, dog_profile(s, sigma_ratio(k), 1.0, finite_number(tau, "tau", 0.0)))
 
 
 def flow_smooth(values: np.ndarray, tangent: np.ndarray, *, sigma_m: float) -> np.ndarray:
@@ -119,7 +136,7 @@ def flow_smooth(values: np.ndarray, tangent: np.ndarray, *, sigma_m: float) -> n
     """
     arr = check_channel(values, name="flow smoothing input")
     field = _check_tangent(tangent, arr.shape)
-    return _along(arr, field, _positive(sigma_m, "sigma_m"))
+    return _along(arr, field, positive_number(sigma_m, "sigma_m"))
 
 
 def flow_dog(luminance: np.ndarray, tangent: np.ndarray, *, sigma_e: float = 1.0, sigma_m: float = 3.0,
@@ -160,10 +177,10 @@ def flow_dog(luminance: np.ndarray, tangent: np.ndarray, *, sigma_e: float = 1.0
     """
     arr = check_channel(luminance, name="FDoG input")
     field = _check_tangent(tangent, arr.shape)
-    f = _across(arr, field, dog_profile(_positive(sigma_e, "sigma_e"), _ratio(k), 1.0,
-                                        _finite(tau, "tau", 0.0)))
+    f = _across(arr, field, dog_profile(positive_number(sigma_e, "sigma_e"), sigma_ratio(k), 1.0,
+                                        finite_number(tau, "tau", 0.0)))
     debug.view("fdog-across", f, "signed")
-    response = _along(f, field, _positive(sigma_m, "sigma_m"))
+    response = _along(f, field, positive_number(sigma_m, "sigma_m"))
     debug.view("fdog-response", response, "signed")
     edges = soft_threshold(response, epsilon=epsilon, phi=phi_e)
     return (edges, response) if return_response else edges
@@ -180,9 +197,9 @@ def flow_xdog(luminance: np.ndarray, tangent: np.ndarray, *, sigma: float = 1.4,
     """
     arr = check_channel(luminance, name="XDoG input")
     field = _check_tangent(tangent, arr.shape)
-    pp = _finite(p, "p", 0.0)
-    s = _across(arr, field, dog_profile(_positive(sigma, "sigma"), _ratio(k), 1.0 + pp, pp))
-    s = _along(s, field, _positive(sigma_m, "sigma_m"))
+    pp = finite_number(p, "p", 0.0)
+    s = _across(arr, field, dog_profile(positive_number(sigma, "sigma"), sigma_ratio(k), 1.0 + pp, pp))
+    s = _along(s, field, positive_number(sigma_m, "sigma_m"))
     debug.view("xdog-sharpened", s, "scalar")
     out = soft_threshold(s, epsilon=epsilon, phi=phi)
     return (out, s) if return_response else out
@@ -194,7 +211,7 @@ def kang_threshold(response: np.ndarray, *, tau: float) -> np.ndarray:
     *tau* in [0, 1]; returns float32 0/1.
     """
     arr = check_channel(response, name="FDoG response")
-    t = _finite(tau, "tau", 0.0)
+    t = finite_number(tau, "tau", 0.0)
     if t > 1.0:
         raise ParameterError(f"tau must be in [0, 1], got {tau!r}")
     soft = np.tanh(np.minimum(arr, 0.0))
@@ -241,11 +258,11 @@ def coherent_lines(gray: np.ndarray, tangent: np.ndarray, *, sigma_c: float = 1.
     if isinstance(iterations, bool) or not isinstance(iterations, (int, np.integer)) \
             or not 1 <= iterations <= 10:
         raise ParameterError(f"iterations must be an integer in [1, 10], got {iterations!r}")
-    t = _finite(tau, "tau", 0.0)
+    t = finite_number(tau, "tau", 0.0)
     if t > 1.0:
         raise ParameterError(f"tau must be in [0, 1], got {tau!r}")
-    profile = dog_profile(_positive(sigma_c, "sigma_c"), SIGMA_RATIO, 1.0, _finite(rho, "rho", 0.0))
-    sm = _positive(sigma_m, "sigma_m")
+    profile = dog_profile(positive_number(sigma_c, "sigma_c"), SIGMA_RATIO, 1.0, finite_number(rho, "rho", 0.0))
+    sm = positive_number(sigma_m, "sigma_m")
     levels = img * np.float32(KANG_SCALE)
     source = levels
     for it in range(iterations):

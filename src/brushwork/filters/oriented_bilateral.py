@@ -29,17 +29,20 @@ import numpy as np
 from ..errors import InputError, ParameterError
 from ..progress import report
 
-__all__ = ["oriented_bilateral_lab", "flow_bilateral_lab"]
+__all__ = ["oriented_bilateral_lab", "flow_bilateral_lab", "check_lab", "check_run", "padded_copy",
+           "bilateral_radius"]
 
 
-def _check_lab(lab) -> np.ndarray:
+def check_lab(lab) -> np.ndarray:
+    """*lab* as an array, if it is a float planar ``(3, H, W)`` Lab image, else InputError."""
     arr = np.asarray(lab)
     if arr.ndim != 3 or arr.shape[0] != 3 or arr.dtype.kind != "f":
         raise InputError(f"Lab image must be a float (3, H, W) array, got {arr.dtype} {arr.shape}")
     return arr
 
 
-def _check_run(sigma_d, sigma_r, iterations, names=("sigma_d", "sigma_r")) -> int:
+def check_run(sigma_d, sigma_r, iterations, names=("sigma_d", "sigma_r")) -> int:
+    """Check a bilateral run's two sigmas (finite, > 0) and iteration count; returns the count."""
     for name, v in zip(names, (sigma_d, sigma_r)):
         if not (isinstance(v, (int, float, np.floating, np.integer)) and not isinstance(v, bool)
                 and math.isfinite(v) and v > 0):
@@ -49,7 +52,8 @@ def _check_run(sigma_d, sigma_r, iterations, names=("sigma_d", "sigma_r")) -> in
     return int(iterations)
 
 
-def _radius(sigma_d: float) -> int:
+def bilateral_radius(sigma_d: float) -> int:
+    """The reach ``ceil(2 sigma_d)`` (at least 1) of every bilateral kernel here, in pixels."""
     return max(1, int(math.ceil(2.0 * sigma_d)))
 
 
@@ -83,8 +87,8 @@ def _field_steps(field, shape, pad: int = -1):
     return t_steps, g_steps, unit
 
 
-def _padded(planar: np.ndarray, pad: int) -> np.ndarray:
-    """A private ``(C, H + 2 pad, W + 2 pad)`` float32 copy with replicated borders."""
+def padded_copy(planar: np.ndarray, pad: int) -> np.ndarray:
+    """A ``(C, H + 2 pad, W + 2 pad)`` float32 copy of *planar* with replicated borders."""
     from . import _bilateral_kernels as k
 
     c, h, w = planar.shape
@@ -103,7 +107,7 @@ def _run(passes, lab, pad, iterations, on_iteration, label):
     from . import _bilateral_kernels as k
 
     _, h, w = lab.shape
-    a = _padded(lab, pad)
+    a = padded_copy(lab, pad)
     if iterations == 0:
         return np.ascontiguousarray(a[:, pad:pad + h, pad:pad + w])
     b = np.empty_like(a)
@@ -165,10 +169,10 @@ def oriented_bilateral_lab(lab: np.ndarray, tangent: np.ndarray, *, sigma_d: flo
     """
     from . import _bilateral_kernels as k
 
-    arr = _check_lab(lab)
-    n = _check_run(sigma_d, sigma_r, iterations)
+    arr = check_lab(lab)
+    n = check_run(sigma_d, sigma_r, iterations)
     t_steps, g_steps, _ = _field_steps(tangent, arr.shape[1:])
-    r = _radius(float(sigma_d))
+    r = bilateral_radius(float(sigma_d))
     geometry = (np.int64(r), _inv2s2(float(sigma_d)), _inv2s2(float(sigma_r)))
     pad = r + 1  # the far pixel of the interpolation pair stays inside
     passes = [(k.oriented_pass, g_steps, *geometry), (k.oriented_pass, t_steps, *geometry)]
@@ -228,15 +232,15 @@ def flow_bilateral_lab(lab: np.ndarray, tangent: np.ndarray, *, sigma_d: float, 
     """
     from . import _bilateral_kernels as k
 
-    arr = _check_lab(lab)
-    n = _check_run(sigma_d, sigma_r, iterations)
+    arr = check_lab(lab)
+    n = check_run(sigma_d, sigma_r, iterations)
     if sigma_g is not None:
-        _check_run(sigma_g, sigma_r, iterations, names=("sigma_g", "sigma_r"))
+        check_run(sigma_g, sigma_r, iterations, names=("sigma_g", "sigma_r"))
     sg = float(sigma_d if sigma_g is None else sigma_g)
-    r = _radius(float(sigma_d))
+    r = bilateral_radius(float(sigma_d))
     if r > 120:
         raise ParameterError(f"sigma_d must be at most 60 for the flow-based filter, got {sigma_d!r}")
-    r_g = _radius(sg)
+    r_g = bilateral_radius(sg)
     # the walker ends within r of the centre, the gradient pass reads r_g + 1 away; +1 margin
     pad = max(r, r_g) + 2
     _, g_steps, field = _field_steps(tangent, arr.shape[1:], pad)

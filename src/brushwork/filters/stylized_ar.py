@@ -15,6 +15,7 @@ import numpy as np
 from pydantic import model_validator
 
 from .. import debug
+from ..fields.pyramid import expand_to, pyramid_level
 from ..image import check_image, lab_to_rgb, luma, rgb_to_lab
 from ..params import Params, param
 from ..progress import report
@@ -73,18 +74,14 @@ def stylized_ar(image: np.ndarray, params: StylizedARParams | None = None, /, **
     img = check_image(image)
     h, w = img.shape[:2]
     lab = rgb_to_lab(img)
-    small = lab
-    for _ in range(p.levels):
-        if min(small.shape[:2]) < 8:
-            break
-        small = cv2.pyrDown(small)
+    small = pyramid_level(lab, p.levels)
     diameter = 2 * int(np.ceil(2 * p.spatial_sigma)) + 1
     for i in range(p.iterations):
         small = cv2.bilateralFilter(small, diameter, p.range_sigma, p.spatial_sigma,
                                     borderType=cv2.BORDER_REPLICATE)
         report(i + 1, p.iterations + 1, "stylized-ar")
     debug.view("filtered-low-resolution", small, "lab")
-    colour = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR) if small.shape[:2] != (h, w) else small
+    colour = expand_to(small, (h, w))
     out = lab_to_rgb(np.ascontiguousarray(colour))
     if p.edges:
         gray = luma(img)

@@ -16,8 +16,8 @@ modules of this package too; each registers its technique.  Importing this packa
 numba kernels load on the first render.
 """
 
-from .curves import bezier_segments, sample_curves, stroke_lengths
-from .model import CURVES, StrokeSet
+from .curves import CURVES, bezier_segments, sample_curves, stroke_lengths
+from .model import StrokeSet
 from .render import Raster, RenderParams, rasterize, render_strokes
 from .svg import svg_text, to_svg
 from .texture import paint_texture

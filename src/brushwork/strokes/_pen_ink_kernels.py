@@ -18,7 +18,7 @@ import math
 import numpy as np
 
 from ..jit import kernel, parallel_kernel, prange
-from ._painter_kernels import _bilinear
+from ._sampling_kernels import bilinear
 
 _COS_TURN = 0.7071  # a streamline stops where it turns more than 45 degrees in one step
 _GAP = 1.0           # px: free paper a line needs ahead of it
@@ -124,7 +124,7 @@ def _trace(tangent, sep, mag, occ, x, y, ux, uy, rc, rs, half, kappa, clip, thre
     (with *clip*: the magnitude falls after reaching *threshold*) or after *half* pixels."""
     h, w = sep.shape
     n = 0
-    m_prev = _bilinear(mag, x, y)
+    m_prev = bilinear(mag, x, y)
     while n < buf.shape[0] and n + 1.0 <= half:
         ax, ay = _direction(tangent, x, y, ux, uy, rc, rs)
         bx, by = _direction(tangent, x + 0.5 * ax, y + 0.5 * ay, ax, ay, rc, rs)
@@ -138,7 +138,7 @@ def _trace(tangent, sep, mag, occ, x, y, ux, uy, rc, rs, half, kappa, clip, thre
         if d <= 0.0 or _blocked(occ, nx, ny, bx, by, kappa * d):
             break
         if clip:
-            m = _bilinear(mag, nx, ny)
+            m = bilinear(mag, nx, ny)
             if m < m_prev and m_prev >= threshold:
                 break
             m_prev = m

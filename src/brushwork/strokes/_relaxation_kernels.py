@@ -22,7 +22,7 @@ import math
 import numpy as np
 
 from ..jit import kernel
-from ._kernels import _pieces, _segment
+from ._curves_kernels import bezier_pieces, curve_segment
 from ._snake_kernels import snake_dp
 
 U0, U1, U2, TR, A0, A1, A2, COV = range(8)  # planes of the window maps
@@ -35,15 +35,15 @@ def polyline(ctrl, m, kind, tol):
     nseg = max(m - 1, 1)
     total = 1
     for j in range(nseg):
-        c = _segment(ctrl, 0, m, kind, 0.5, j)
-        total += _pieces(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], tol)
+        c = curve_segment(ctrl, 0, m, kind, 0.5, j)
+        total += bezier_pieces(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], tol)
     vx = np.empty(total, np.float32)
     vy = np.empty(total, np.float32)
     k = 0
-    c = _segment(ctrl, 0, m, kind, 0.5, 0)
+    c = curve_segment(ctrl, 0, m, kind, 0.5, 0)
     for j in range(nseg):
-        c = _segment(ctrl, 0, m, kind, 0.5, j)
-        n = _pieces(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], tol)
+        c = curve_segment(ctrl, 0, m, kind, 0.5, j)
+        n = bezier_pieces(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], tol)
         for i in range(n):
             t = i / n
             u = 1.0 - t

@@ -29,19 +29,25 @@ segment, while curved ones get as many pieces as their bending needs.  The rende
 with a tolerance of a sixteenth of the radius, between 0.05 and 0.25 px: the polyline's error
 then stays far below what anti-aliasing can show, and wide strokes do not pay for pieces thinner
 than a pixel.  Both conversions run in parallel numba kernels over the strokes
-(``_kernels._segment`` holds the maths of the three kinds).
+(``_curves_kernels.curve_segment`` holds the maths of the three kinds).
 """
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
+
 import numpy as np
 
 from ..errors import ParameterError
-from .model import CURVES, StrokeSet
 
-__all__ = ["bezier_segments", "sample_curves", "stroke_lengths", "evaluate_bezier",
-           "flattening_tolerance"]
+if TYPE_CHECKING:  # the model imports this module (for CURVES and bounds), never the reverse
+    from .model import StrokeSet
 
+__all__ = ["CURVES", "bezier_segments", "sample_curves", "stroke_lengths", "evaluate_bezier",
+           "flattening_tolerance", "polylines"]
+
+CURVES = ("polyline", "catmull-rom", "bspline")
+"""The curve kinds, by their code in ``StrokeSet.curve`` (the kernels use the same numbers)."""
 POLYLINE, CATMULL_ROM, BSPLINE = (CURVES.index(k) for k in ("polyline", "catmull-rom", "bspline"))
 MIN_TOLERANCE, MAX_TOLERANCE = 0.05, 0.25  # px
 
@@ -75,13 +81,13 @@ def bezier_segments(strokes: StrokeSet, *, alpha: float = 0.5) -> tuple[np.ndarr
         ``(n + 1,)`` int64: stroke ``i`` owns ``control[segment_offsets[i]:segment_offsets[i + 1]]``
         (``m - 1`` for ``m`` control points; a dab is one segment of four equal points).
     """
-    from . import _kernels
+    from . import _curves_kernels
 
     alpha = _check_alpha(alpha)
     seg_off = np.concatenate([[0], np.cumsum(_segment_counts(strokes))]).astype(np.int64)
     out = np.empty((int(seg_off[-1]), 4, 2), dtype=np.float64)
     if len(strokes):
-        _kernels.bezier_fill(strokes.points, strokes.offsets, strokes.curve, seg_off, alpha, out)
+        _curves_kernels.bezier_fill(strokes.points, strokes.offsets, strokes.curve, seg_off, alpha, out)
     return out, seg_off
 
 
@@ -120,13 +126,13 @@ def sample_curves(strokes: StrokeSet, *, tolerance=None, alpha: float = 0.5) -> 
         first and last on the curve's end points, and every Bezier segment's ends among them
         (a Catmull-Rom polyline passes exactly through the control points).
     """
-    vx, vy, voff = _polylines(strokes, tolerance, _check_alpha(alpha))
+    vx, vy, voff = polylines(strokes, tolerance, _check_alpha(alpha))
     return np.stack([vx, vy], axis=1), voff
 
 
-def _polylines(strokes: StrokeSet, tolerance=None, alpha: float = 0.5):
+def polylines(strokes: StrokeSet, tolerance=None, alpha: float = 0.5):
     """``(vx, vy, vertex_offsets)``: :func:`sample_curves` with separate coordinate arrays."""
-    from . import _kernels
+    from . import _curves_kernels
 
     n = len(strokes)
     tol = flattening_tolerance(strokes.radius) if tolerance is None else tolerance
@@ -137,12 +143,12 @@ def _polylines(strokes: StrokeSet, tolerance=None, alpha: float = 0.5):
     nseg = _segment_counts(strokes)
     count = np.empty(n, dtype=np.int64)
     if n:
-        _kernels.flatten_count(strokes.points, strokes.offsets, strokes.curve, nseg, alpha, tol, count)
+        _curves_kernels.flatten_count(strokes.points, strokes.offsets, strokes.curve, nseg, alpha, tol, count)
     voff = np.concatenate([[0], np.cumsum(count)]).astype(np.int64)
     vx = np.empty(int(voff[-1]), dtype=np.float32)
     vy = np.empty_like(vx)
     if n:
-        _kernels.flatten_fill(strokes.points, strokes.offsets, strokes.curve, nseg, alpha, tol, voff, vx, vy)
+        _curves_kernels.flatten_fill(strokes.points, strokes.offsets, strokes.curve, nseg, alpha, tol, voff, vx, vy)
     return vx, vy, voff
 
 

@@ -36,13 +36,15 @@ from pydantic import model_validator
 from .. import debug
 from ..errors import InputError
 from ..fields import sobel_gradients
+from ..fields.orientation import stroke_orientation
+from ..guides import check_mask
 from ..image import check_image, to_rgb
 from ..params import param
 from ..registry import Reference, register
 from ..rng import as_generator
-from .litwinowicz import blurred_intensity, hole_dabs, render_painting
-from .model import CURVES, StrokeSet
-from .orientation import check_mask, stroke_orientation
+from .curves import CURVES
+from .litwinowicz import blurred_intensity, hole_dabs, nearest_sample, render_painting
+from .model import StrokeSet
 from .render import RenderParams
 
 __all__ = ["HaeberliParams", "haeberli", "paint_by_numbers", "HAEBERLI_1990", "HAGGERTY_1991"]
@@ -110,18 +112,13 @@ def _stroke_set(points, radius, color, order, opacity, rgb, meta) -> StrokeSet:
 
 
 def _sample(rgb, cx, cy, noise, rng):
-    from . import _painter_kernels as K
+    from . import _sampling_kernels as K
 
     color = np.empty((cx.size, 3), np.float32)
     K.sample_rgb(rgb, cx.astype(np.float32), cy.astype(np.float32), color)
     if noise > 0:
         color = np.clip(color + rng.uniform(-noise, noise, color.shape), 0.0, 1.0)
     return color
-
-
-def _nearest(field, x, y):
-    h, w = field.shape[:2]
-    return field[np.clip(np.rint(y).astype(np.int64), 0, h - 1), np.clip(np.rint(x).astype(np.int64), 0, w - 1)]
 
 
 def _read_placements(placements, shape) -> tuple[np.ndarray, ...]:
@@ -192,7 +189,7 @@ def paint_by_numbers(image: np.ndarray, placements, *, aspect: float = 3.0, rgb_
         Brush length over width, uniform noise added to each colour channel, stroke opacity,
         and the blur before the Sobel filter whose gradient orients the strokes.
     orientation : array_like, optional
-        Orientation guide replacing the photo's (see :func:`.orientation.guide_field`).
+        Orientation guide replacing the photo's (see :func:`brushwork.fields.orientation.guide_field`).
     seed : int, numpy.random.Generator or None
         Randomness of the RGB noise.
     params : HaeberliParams, optional
@@ -221,7 +218,7 @@ def paint_by_numbers(image: np.ndarray, placements, *, aspect: float = 3.0, rgb_
     tx, ty = np.ones_like(x), np.zeros_like(x)
     if np.isnan(angle).any():
         _, tangent = _analyse(img, p, orientation)
-        t = _nearest(tangent, x, y).astype(np.float64)
+        t = nearest_sample(tangent, x, y).astype(np.float64)
         tx, ty = t[:, 0], t[:, 1]
     given = ~np.isnan(angle)
     tx = np.where(given, np.cos(np.radians(np.nan_to_num(angle))), tx)
@@ -248,7 +245,7 @@ def _place(p: HaeberliParams, size_map: np.ndarray, rng) -> tuple[np.ndarray, np
         x, y = (a.ravel() for a in np.meshgrid(xs, ys))
         x = x + rng.uniform(0.0, g, x.size) - 0.5
         y = y + rng.uniform(0.0, g, y.size) - 0.5
-        keep = rng.uniform(0.0, 1.0, x.size) < (g / _nearest(spacing_map, x, y)) ** 2
+        keep = rng.uniform(0.0, 1.0, x.size) < (g / nearest_sample(spacing_map, x, y)) ** 2
         return np.clip(x[keep], -0.5, w - 0.5), np.clip(y[keep], -0.5, h - 0.5)
     levels = max(int(math.ceil(math.log2(max(float(spacing_map.max()) / g, 1.0)))) + 1, 1)
     out_x, out_y = [], []
@@ -257,7 +254,7 @@ def _place(p: HaeberliParams, size_map: np.ndarray, rng) -> tuple[np.ndarray, np
         xs = np.arange(step / 2, w + step / 2, step) - 0.5
         ys = np.arange(step / 2, h + step / 2, step) - 0.5
         x, y = (a.ravel() for a in np.meshgrid(xs, ys))
-        level = np.floor(np.log2(np.maximum(_nearest(spacing_map, x, y) / g, 1.0)))
+        level = np.floor(np.log2(np.maximum(nearest_sample(spacing_map, x, y) / g, 1.0)))
         keep = np.minimum(level, levels - 1) == k
         x, y = x[keep], y[keep]
         out_x.append(x + rng.uniform(-0.5, 0.5, x.size) * p.jitter * step)
@@ -322,8 +319,8 @@ def haeberli(image: np.ndarray, params: HaeberliParams | None = None, /, *, seed
     size_map = p.size_max + (p.size_min - p.size_max) * detail
     cx, cy = _place(p, size_map, rng)
     n = cx.size
-    size = _nearest(size_map, cx, cy) * rng.uniform(1.0 - p.size_jitter, 1.0 + p.size_jitter, n)
-    t = _nearest(tangent, cx, cy).astype(np.float64)
+    size = nearest_sample(size_map, cx, cy) * rng.uniform(1.0 - p.size_jitter, 1.0 + p.size_jitter, n)
+    t = nearest_sample(tangent, cx, cy).astype(np.float64)
     turn = np.radians(rng.uniform(-p.angle_jitter, p.angle_jitter, n))
     tx = t[:, 0] * np.cos(turn) - t[:, 1] * np.sin(turn)
     ty = t[:, 0] * np.sin(turn) + t[:, 1] * np.cos(turn)

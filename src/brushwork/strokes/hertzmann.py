@@ -39,23 +39,27 @@ import numpy as np
 from pydantic import model_validator
 
 from .. import debug
+from ..fields.blur import gaussian_blur
+from ..fields.orientation import guide_tangent
+from ..guides import check_mask
 from ..image import check_image, luma, to_rgb
 from ..params import param
 from ..progress import report
 from ..registry import Reference, register
 from ..rng import as_generator
 from .model import StrokeSet
-from .orientation import check_mask, guide_tangent
 from .render import RenderParams, rasterize, render_strokes
 
-__all__ = ["HertzmannParams", "hertzmann", "render_painting", "layer_radii", "paint_layers", "Layers",
-           "cell_means", "reference", "gradient_normals", "orientation_field", "render_seed", "VANISH"]
+__all__ = ["HertzmannParams", "hertzmann", "paint_hertzmann", "Painting", "render_painting",
+           "layer_radii", "paint_layers", "Layers", "cell_means", "reference", "gradient_normals",
+           "orientation_field", "render_seed", "VANISH", "CANVAS_COLOURS"]
 
 HERTZMANN_1998 = Reference("Aaron Hertzmann", "Painterly rendering with curved brush strokes of multiple sizes",
                            "SIGGRAPH", 1998)
 PERONA_MALIK_1990 = Reference("Pietro Perona and Jitendra Malik",
                               "Scale-space and edge detection using anisotropic diffusion", "IEEE PAMI", 1990)
-_CANVAS = {"white": (1.0, 1.0, 1.0), "gray": (0.5, 0.5, 0.5), "black": (0.0, 0.0, 0.0)}
+CANVAS_COLOURS = {"white": (1.0, 1.0, 1.0), "gray": (0.5, 0.5, 0.5), "black": (0.0, 0.0, 0.0)}
+"""The bare canvas of each ``canvas`` choice but ``mean`` (paint-over video starts from it too)."""
 _MAX_DIFFUSION_STEPS = 200  # the Perona-Malik prefilter's scale stops growing at sigma = 10 px
 VANISH = np.float32(1e-6)  # gradient magnitude (intensity per pixel) below which it "vanishes"
 
@@ -141,11 +145,7 @@ def reference(rgb: np.ndarray, sigma: float, p: HertzmannParams) -> np.ndarray:
         # linear diffusion for time t blurs by sigma = sqrt(2 t): 2 sigma^2 steps of 0.25
         steps = min(max(1, round(2.0 * sigma * sigma)), _MAX_DIFFUSION_STEPS)
         return perona_malik(rgb, iterations=steps, time_step=0.25, contrast=p.diffusion_contrast)
-    import cv2
-
-    r = max(1, math.ceil(3.0 * sigma))
-    return np.ascontiguousarray(cv2.GaussianBlur(rgb, (2 * r + 1, 2 * r + 1), sigmaX=sigma, sigmaY=sigma,
-                                                 borderType=cv2.BORDER_REPLICATE))
+    return np.ascontiguousarray(gaussian_blur(rgb, sigma))
 
 
 def gradient_normals(ref: np.ndarray, smooth: float) -> tuple[np.ndarray, np.ndarray]:
@@ -164,7 +164,7 @@ def gradient_normals(ref: np.ndarray, smooth: float) -> tuple[np.ndarray, np.nda
 
 
 def orientation_field(orientation, shape) -> tuple[np.ndarray, np.ndarray]:
-    """The user's guide (:func:`.orientation.guide_tangent`, unknown pixels interpolated) as
+    """The user's guide (:func:`brushwork.fields.orientation.guide_tangent`, unknown pixels interpolated) as
     the ``(x, y)`` component planes the stroke kernel reads."""
     t, _ = guide_tangent(orientation, shape)
     return np.ascontiguousarray(t[..., 0]), np.ascontiguousarray(t[..., 1])
@@ -211,38 +211,56 @@ def render_seed(seed) -> int:
     return int(seed) if isinstance(seed, (int, np.integer)) and not isinstance(seed, bool) else 0
 
 
-def _render_key(p: RenderParams) -> tuple:
-    return tuple(getattr(p, name) for name in RenderParams.model_fields)
-
-
-# The painter renders every layer to place the next one, so its last canvas already is the
-# picture of its strokes (render.py: painting A then B onto A's image equals painting A + B).
-# One slot, keyed by the StrokeSet's identity (it is immutable), lets the registry's renderer
-# return that canvas instead of painting everything a second time.
-_LAST: list = [None]
-
-
-def render_painting(strokes: StrokeSet, params: HertzmannParams, *, seed=None, source=None) -> np.ndarray:
+def render_painting(strokes: StrokeSet, params: HertzmannParams, *, seed=None, source=None,
+                    canvas=None) -> np.ndarray:
     """Render a Hertzmann painting (the registry's renderer); gray *source* gives a gray image.
 
-    When *strokes* is the set :func:`hertzmann` returned last and the render controls and seed
-    are the ones it painted with (and ``paint_texture`` is off), its final canvas is returned
-    instead of painting the strokes again: the same picture, at no cost.
+    *canvas* is the picture :func:`paint_hertzmann` composited while painting these very
+    strokes with this *seed* (the painter renders every layer to place the next one, so its
+    last canvas already is the picture: painting A then B onto A's image equals painting
+    A + B, see :mod:`.render`).  Given, and with ``paint_texture`` off, it is returned instead
+    of painting everything a second time; :meth:`brushwork.registry.Technique.run` passes it.
     """
-    seed = render_seed(seed)
-    last = _LAST[0]
-    if (last is not None and last[0] is strokes and last[1] == seed and last[2] == _render_key(params)
-            and not params.paint_texture):
-        out = last[3].copy()
+    if canvas is not None and not params.paint_texture:
+        out = canvas
     else:
-        out = render_strokes(strokes, params, seed=seed)
+        out = render_strokes(strokes, params, seed=render_seed(seed))
     if source is not None and np.ndim(source) == 2:
         return luma(out)
     return out
 
 
+class Painting(NamedTuple):
+    """What :func:`paint_hertzmann` returns: the strokes and the picture painted with them."""
+
+    strokes: StrokeSet    #: the painting's strokes (what :func:`hertzmann` returns)
+    canvas: np.ndarray    #: ``(H, W, 3)`` float32: the strokes composited, without paint texture
+
+
+def paint_hertzmann(image: np.ndarray, params: HertzmannParams | None = None, /, *, seed=None,
+                    orientation=None, emphasis=None, **overrides) -> Painting:
+    """:func:`hertzmann`'s painting together with its picture (the last layer's canvas).
+
+    Takes the arguments of :func:`hertzmann`; the registry paints through it so that
+    :func:`render_painting` need not composite the strokes a second time.
+    """
+    p = HertzmannParams.from_call(params, overrides)
+    img = check_image(image)
+    rgb = to_rgb(img)
+    h, w = rgb.shape[:2]
+    rng = as_generator(seed)
+    tex_seed = render_seed(seed)
+    bg = tuple(float(v) for v in rgb.reshape(-1, 3).mean(axis=0)) if p.canvas == "mean" else CANVAS_COLOURS[p.canvas]
+    canvas = np.empty_like(rgb)
+    canvas[:] = np.asarray(bg, np.float32)
+    meta = {"technique": "hertzmann", "seed": tex_seed if isinstance(seed, (int, np.integer)) else None}
+    layers = paint_layers(rgb, p, canvas, np.zeros((h, w), np.float32), rng=rng, texture_seed=tex_seed,
+                          background=bg, orientation=orientation, emphasis=emphasis, meta=meta)
+    return Painting(layers.strokes, layers.canvas)
+
+
 @register("hertzmann", params=HertzmannParams, kind="strokes", references=[HERTZMANN_1998, PERONA_MALIK_1990],
-          render=render_painting)
+          render=render_painting, painting=paint_hertzmann)
 def hertzmann(image: np.ndarray, params: HertzmannParams | None = None, /, *, seed=None, orientation=None,
               emphasis=None, **overrides) -> StrokeSet:
     """Layered painting with curved spline strokes of several sizes (Hertzmann 1998).
@@ -282,23 +300,8 @@ def hertzmann(image: np.ndarray, params: HertzmannParams | None = None, /, *, se
     Perona-Malik prefilter runs ``2 sigma^2`` steps of 0.25 (the time of a Gaussian of the same
     sigma), at most 200.
     """
-    p = HertzmannParams.from_call(params, overrides)
-    img = check_image(image)
-    rgb = to_rgb(img)
-    h, w = rgb.shape[:2]
-    rng = as_generator(seed)
-    tex_seed = render_seed(seed)
-    bg = tuple(float(v) for v in rgb.reshape(-1, 3).mean(axis=0)) if p.canvas == "mean" else _CANVAS[p.canvas]
-    canvas = np.empty_like(rgb)
-    canvas[:] = np.asarray(bg, np.float32)
-    layers = paint_layers(rgb, p, canvas, np.zeros((h, w), np.float32), rng=rng, texture_seed=tex_seed,
-                          background=bg, orientation=orientation, emphasis=emphasis)
-    meta = {"technique": "hertzmann", "seed": tex_seed if isinstance(seed, (int, np.integer)) else None,
-            "layers": layers.info}
-    result = layers.strokes
-    result.meta.update(meta)  # a new set of ours: fill its meta in place (no second validation)
-    _LAST[0] = (result, tex_seed, _render_key(p), layers.canvas)
-    return result
+    return paint_hertzmann(image, params, seed=seed, orientation=orientation, emphasis=emphasis,
+                           **overrides).strokes
 
 
 class Layers(NamedTuple):
@@ -314,7 +317,7 @@ class Layers(NamedTuple):
 def paint_layers(rgb: np.ndarray, p: HertzmannParams, canvas: np.ndarray, alpha: np.ndarray, *, rng,
                  texture_seed: int = 0, background=(1.0, 1.0, 1.0), orientation=None, emphasis=None,
                  change=None, change_threshold: float = 0.0, first_id: int = 0,
-                 first_order: float = 0.0) -> Layers:
+                 first_order: float = 0.0, meta=None) -> Layers:
     """Hertzmann's layer loop over an existing *canvas*: the strokes of every brush size.
 
     :func:`hertzmann` calls it on a bare canvas; paint-over video (Hertzmann & Perlin 2000,
@@ -344,6 +347,9 @@ def paint_layers(rgb: np.ndarray, p: HertzmannParams, canvas: np.ndarray, alpha:
         mean change also exceeds *change_threshold* (T_V of paint-over).
     first_id, first_order : int, float
         Ids and order keys of the new strokes count up from these.
+    meta : dict, optional
+        The new StrokeSet's ``meta``; given, ``meta["layers"]`` is added (each layer's radius,
+        stroke count and mean error), else the set's meta is empty.
 
     Returns
     -------
@@ -407,7 +413,8 @@ def paint_layers(rgb: np.ndarray, p: HertzmannParams, canvas: np.ndarray, alpha:
         error = float(K.mean_distance(canvas, rgb))
         info.append({"radius": float(radius), "strokes": int(n), "error": round(error, 4)})
         report(li + 1, len(radii), "hertzmann")
-    return Layers(_join(pieces, (h, w), background, {}), canvas, alpha, info, checked)
+    meta = {} if meta is None else {**meta, "layers": info}
+    return Layers(_join(pieces, (h, w), background, meta), canvas, alpha, info, checked)
 
 
 def cell_means(values: np.ndarray, ybounds: np.ndarray, xbounds: np.ndarray) -> np.ndarray:

@@ -15,7 +15,7 @@ Technique ``litwinowicz`` (kind ``strokes``).  The paper's recipe for one frame:
    stroke runs normal to the gradient, along the edge.  Where the gradient magnitude is below
    ``orientation_threshold`` the gradient is discarded and the direction is interpolated from
    the strong edges around (the paper: a thin-plate spline; here a harmonic fill of the
-   doubled-angle field, :mod:`.orientation`).
+   doubled-angle field, :mod:`brushwork.fields.orientation`).
 4. **Clipping.**  From its centre each stroke grows in both directions in unit steps until it
    reaches half its length or finds an edge: *the Sobel magnitude of the blurred image decreases
    in the direction the stroke is growing* — the stroke ends on the crest of the edge, so its
@@ -39,16 +39,20 @@ from pydantic import model_validator
 
 from .. import debug
 from ..fields import sobel_gradients
+from ..fields.blur import gaussian_blur
+from ..fields.orientation import stroke_orientation
+from ..guides import check_mask
 from ..image import check_image, luma, to_rgb
 from ..params import param
 from ..registry import Reference, register
 from ..rng import as_generator
-from .model import CURVES, StrokeSet
-from .orientation import check_mask, stroke_orientation
+from .curves import CURVES
+from .model import StrokeSet
 from .render import RenderParams, render_strokes
 
 __all__ = ["LitwinowiczParams", "litwinowicz", "render_painting", "LITWINOWICZ_1997", "StrokeFields",
-           "stroke_fields", "stroke_directions", "stroke_colors", "grow_strokes", "grow_lengths", "seed_grid"]
+           "stroke_fields", "stroke_directions", "stroke_colors", "grow_strokes", "grow_lengths", "seed_grid",
+           "nearest_sample", "blurred_intensity", "hole_dabs"]
 
 LITWINOWICZ_1997 = Reference("Peter Litwinowicz", "Processing images and video for an impressionist effect",
                              "SIGGRAPH", 1997)
@@ -114,8 +118,6 @@ def render_painting(strokes: StrokeSet, params: RenderParams, *, seed, source) -
 
 def blurred_intensity(img: np.ndarray, sigma: float) -> np.ndarray:
     """Luma of a contract image, Gaussian blurred by *sigma* (none for 0)."""
-    from ..filters.dog import gaussian_blur
-
     gray = luma(img)
     return gaussian_blur(gray, sigma) if sigma > 0 else gray
 
@@ -135,7 +137,8 @@ def seed_grid(shape: tuple[int, int], spacing: float, jitter: float, rng) -> tup
     return np.clip(x, -0.5, w - 0.5), np.clip(y, -0.5, h - 0.5)
 
 
-def _nearest(field: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+def nearest_sample(field: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """``field`` at the pixels nearest to the points ``(x, y)`` (clamped to the canvas)."""
     h, w = field.shape[:2]
     ix = np.clip(np.rint(x).astype(np.int64), 0, w - 1)
     iy = np.clip(np.rint(y).astype(np.int64), 0, h - 1)
@@ -159,7 +162,7 @@ def litwinowicz(image: np.ndarray, params: LitwinowiczParams | None = None, /, *
     orientation : array_like, optional
         User orientation guide replacing the image's: ``(H, W)`` stroke angles in radians (from
         +x towards +y; NaN where unknown) or ``(H, W, 2)`` vectors (zero where unknown); unknown
-        pixels are interpolated (:func:`~brushwork.strokes.orientation.guide_field`).
+        pixels are interpolated (:func:`~brushwork.fields.orientation.guide_field`).
     emphasis : array_like, optional
         ``(H, W)`` grey mask in [0, 1] replacing the Sobel magnitude as the measure of detail:
         strokes are clipped at edges only in proportion to it (the clipping magnitude is the
@@ -202,7 +205,7 @@ def litwinowicz(image: np.ndarray, params: LitwinowiczParams | None = None, /, *
     order = rng.permutation(n).astype(np.float64)
     u_len = rng.uniform(0.0, 1.0, n)
     if emph is not None:
-        u_len *= 1.0 - _nearest(emph, cx, cy)
+        u_len *= 1.0 - nearest_sample(emph, cx, cy)
     half = 0.5 * (p.length_min + (p.length_max - p.length_min) * u_len)
     radius = rng.uniform(p.radius_min, p.radius_max, n)
     turn = np.radians(rng.uniform(-p.angle_jitter, p.angle_jitter, n))
@@ -234,7 +237,7 @@ def hole_dabs(points, offsets, radius, dab_radius: np.ndarray) -> tuple[np.ndarr
     *dab_radius* is the ``(H, W)`` map of the radius a dab placed on each pixel gets (at least
     1 px); the canvas has its shape.
     """
-    from . import _painter_kernels as K
+    from . import _litwinowicz_kernels as K
 
     reach = np.maximum(np.asarray(dab_radius, dtype=np.float32) - np.float32(_COVER_MARGIN), np.float32(0.5))
     mask = np.zeros(reach.shape, np.uint8)
@@ -261,7 +264,7 @@ def stroke_fields(image: np.ndarray, params: LitwinowiczParams, *, orientation=N
                   emphasis=None) -> StrokeFields:
     """The fields of steps 3-4 for a contract *image* (see the module): gradient, orientation,
     clipping magnitude, colour source.  Debug views ``edge-magnitude`` and those of
-    :func:`~brushwork.strokes.orientation.stroke_orientation`."""
+    :func:`~brushwork.fields.orientation.stroke_orientation`."""
     p = params
     img = check_image(image)
     h, w = img.shape[:2]
@@ -277,8 +280,6 @@ def stroke_fields(image: np.ndarray, params: LitwinowiczParams, *, orientation=N
         clip_mag = np.ascontiguousarray(mag * emph)
     src = rgb
     if p.color_source == "blurred" and p.blur_sigma > 0:
-        from ..filters.dog import gaussian_blur
-
         src = np.ascontiguousarray(np.stack([gaussian_blur(np.ascontiguousarray(rgb[..., c]), p.blur_sigma)
                                              for c in range(3)], axis=-1))
     return StrokeFields(gx, gy, mag, tangent, clip_mag, emph, src)
@@ -287,7 +288,7 @@ def stroke_fields(image: np.ndarray, params: LitwinowiczParams, *, orientation=N
 def stroke_directions(fields: StrokeFields, cx, cy, turn) -> tuple[np.ndarray, np.ndarray]:
     """Unit directions ``(dx, dy)`` of strokes centred at ``(cx, cy)``: the tangent at the nearest
     pixel turned by *turn* radians (the angle perturbation)."""
-    t = _nearest(fields.tangent, np.asarray(cx), np.asarray(cy)).astype(np.float64)
+    t = nearest_sample(fields.tangent, np.asarray(cx), np.asarray(cy)).astype(np.float64)
     cos_t, sin_t = np.cos(turn), np.sin(turn)
     return t[:, 0] * cos_t - t[:, 1] * sin_t, t[:, 0] * sin_t + t[:, 1] * cos_t
 
@@ -296,7 +297,7 @@ def stroke_colors(fields: StrokeFields, cx, cy, dcol, dint) -> np.ndarray:
     """Colours ``(n, 3)`` of strokes centred at ``(cx, cy)``: the colour source sampled
     bilinearly, plus the per-channel change *dcol* ``(n, 3)``, times the intensity factor *dint*
     ``(n,)``, clipped to [0, 1]."""
-    from . import _painter_kernels as K
+    from . import _sampling_kernels as K
 
     color = np.empty((np.size(cx), 3), np.float32)
     K.sample_rgb(fields.source, np.asarray(cx, np.float32), np.asarray(cy, np.float32), color)
@@ -304,7 +305,7 @@ def stroke_colors(fields: StrokeFields, cx, cy, dcol, dint) -> np.ndarray:
 
 
 def grow_strokes(p: LitwinowiczParams, fields: StrokeFields, cx, cy, dx, dy, turn, half):
-    """Grow strokes from given centres (step 4; kernels in :mod:`._painter_kernels`).
+    """Grow strokes from given centres (step 4; kernels in :mod:`._litwinowicz_kernels`).
 
     Parameters
     ----------
@@ -325,7 +326,7 @@ def grow_strokes(p: LitwinowiczParams, fields: StrokeFields, cx, cy, dx, dy, tur
     """
     cx, cy, dx, dy, turn, half = (np.asarray(a, dtype=np.float64) for a in (cx, cy, dx, dy, turn, half))
     mag, tangent = fields.clip, fields.tangent
-    from . import _painter_kernels as K
+    from . import _litwinowicz_kernels as K
 
     n = cx.size
     f32 = np.float32
@@ -353,7 +354,7 @@ def grow_strokes(p: LitwinowiczParams, fields: StrokeFields, cx, cy, dx, dy, tur
 def grow_lengths(p: LitwinowiczParams, fields: StrokeFields, cx, cy, dx, dy, half) -> tuple[np.ndarray, np.ndarray]:
     """How far straight strokes grow from their centres backwards and forwards along
     ``(dx, dy)``: float32 ``(n,)`` each, at most *half*, clipped at edges as ``p.clip`` says."""
-    from . import _painter_kernels as K
+    from . import _litwinowicz_kernels as K
 
     f32 = np.float32
     cx, cy, dx, dy, half = (np.ascontiguousarray(a, dtype=f32) for a in (cx, cy, dx, dy, half))

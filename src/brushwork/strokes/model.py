@@ -39,10 +39,10 @@ import numpy as np
 
 from ..errors import InputError, ParameterError
 from ..io.atomic import atomic_write_text
+from .curves import CURVES, bezier_segments
 
 __all__ = ["StrokeSet", "CURVES", "write_text_atomic"]
 
-CURVES = ("polyline", "catmull-rom", "bspline")
 FORMAT, VERSION = "brushwork-strokes", 1
 _FIELDS = ("points", "offsets", "radius", "color", "opacity", "order", "id", "curve")
 
@@ -293,8 +293,6 @@ class StrokeSet:
         """
         if not len(self):
             return np.zeros((0, 4), np.float32)
-        from .curves import bezier_segments
-
         control, seg_off = bezier_segments(self)
         flat = control.reshape(-1, 2)
         starts = seg_off[:-1] * 4

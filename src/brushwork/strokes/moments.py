@@ -36,7 +36,7 @@ rectangles): a rectangle rounder than ``aspect`` is stretched along its axis to 
 over width, keeping its area; and where a window's moments are nearly isotropic (flat regions,
 where ``theta`` is decided by noise) the stroke takes the direction of its anisotropic
 neighbours, the largest window's doubled-angle field ``(a - c, b) / (a + c)`` interpolated from
-where its length is at least ``anisotropy_min`` (:func:`.orientation.fill_orientation`, as
+where its length is at least ``anisotropy_min`` (:func:`brushwork.fields.orientation.fill_orientation`, as
 Litwinowicz interpolates from strong edges).  Along a given direction the sides are the second
 moments along and across it (``l = sqrt(12 var_along)``, ``w = sqrt(12 var_across)``), which
 along the major axis are exactly the tutorial's ``l`` and ``w``.
@@ -57,14 +57,16 @@ import numpy as np
 from pydantic import model_validator
 
 from .. import debug
-from ..filters.dog import gaussian_blur
+from ..fields.blur import gaussian_blur
+from ..fields.orientation import fill_orientation, guide_field
+from ..guides import check_mask
 from ..image import check_image, rgb_to_lab, to_rgb
 from ..params import param
 from ..registry import Reference, register
 from ..rng import as_generator
+from .curves import CURVES
 from .litwinowicz import hole_dabs, render_painting
-from .model import CURVES, StrokeSet
-from .orientation import check_mask, guide_field, fill_orientation
+from .model import StrokeSet
 from .render import RenderParams
 
 __all__ = ["MomentsParams", "moments", "window_sides", "TREAVETT_CHEN_1997", "SHIRAISHI_YAMAGUCHI_2000"]
@@ -284,7 +286,7 @@ def moments(image: np.ndarray, params: MomentsParams | None = None, /, *, seed=N
     orientation : array_like, optional
         User orientation guide replacing the moments' angle ``theta``: ``(H, W)`` stroke angles
         in radians (from +x towards +y; NaN where unknown) or ``(H, W, 2)`` vectors (zero where
-        unknown); unknown pixels are interpolated (:func:`.orientation.guide_field`).  Width and
+        unknown); unknown pixels are interpolated (:func:`brushwork.fields.orientation.guide_field`).  Width and
         length are then the equivalent rectangle's along and across the guide.
     emphasis : array_like, optional
         ``(H, W)`` grey mask in [0, 1] replacing the detail measure (the stroke area image and

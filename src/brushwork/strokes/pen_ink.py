@@ -9,7 +9,7 @@ they are made here:
    ``tone_gamma``).
 2. **Direction field.**  The tangent of the smoothed structure tensor (strokes run along the
    isophotes, wrapping around forms), kept where the tensor is strong and interpolated into
-   flat regions from there (:func:`~brushwork.strokes.orientation.fill_orientation`); or a
+   flat regions from there (:func:`~brushwork.fields.orientation.fill_orientation`); or a
    fixed hatching angle; or the user's ``orientation=`` guide, which replaces it (the paper's
    interactively edited direction field).
 3. **Stroke textures of known darkness.**  A family of parallel lines of width ``w`` at
@@ -48,12 +48,15 @@ from pydantic import model_validator
 
 from .. import debug
 from ..fields import gaussian_gradients, structure_tensor, tensor_eigen
+from ..fields.blur import gaussian_blur
+from ..fields.orientation import fill_orientation, guide_field
+from ..guides import check_mask
 from ..image import check_image, luma
 from ..params import param
 from ..registry import Reference, register
 from ..rng import as_generator
-from .model import CURVES, StrokeSet
-from .orientation import check_mask, fill_orientation, guide_field
+from .curves import CURVES
+from .model import StrokeSet
 from .render import RenderParams, render_strokes
 
 __all__ = ["PenInkParams", "pen_and_ink", "render_ink", "layer_coverage", "SALISBURY_1997", "INKS"]
@@ -262,7 +265,7 @@ def pen_and_ink(image: np.ndarray, params: PenInkParams | None = None, /, *, see
         User direction field replacing the image's (the paper's edited direction field):
         ``(H, W)`` angles in radians (from +x towards +y; NaN where unknown) or ``(H, W, 2)``
         vectors (zero where unknown); unknown pixels are interpolated
-        (:func:`~brushwork.strokes.orientation.guide_field`).  The first direction follows it,
+        (:func:`~brushwork.fields.orientation.guide_field`).  The first direction follows it,
         the cross-hatching is turned from it.
     emphasis : array_like, optional
         ``(H, W)`` grey mask in [0, 1] that moves detail: where it is bright the lines are
@@ -300,8 +303,6 @@ def pen_and_ink(image: np.ndarray, params: PenInkParams | None = None, /, *, see
     img = check_image(image)
     rng = as_generator(seed)
     h, w = img.shape[:2]
-    from ..filters.dog import gaussian_blur
-
     gray = luma(img)
     tone = gaussian_blur(gray, p.tone_sigma) if p.tone_sigma > 0 else gray
     dark = np.clip((1.0 - tone - p.white_level) / (1.0 - p.white_level), 0.0, 1.0) ** p.tone_gamma

@@ -45,6 +45,7 @@ import time
 import numpy as np
 
 from .. import debug
+from ..guides import check_mask
 from ..image import check_image, to_rgb
 from ..params import param
 from ..progress import report
@@ -55,7 +56,6 @@ from .hertzmann import (HERTZMANN_1998, VANISH, HertzmannParams, gradient_normal
                         orientation_field, reference, render_seed)
 from .litwinowicz import blurred_intensity, render_painting
 from .model import StrokeSet
-from .orientation import check_mask
 
 __all__ = ["RelaxationParams", "relaxation", "render_painting", "appearance_weights", "painting_energy"]
 

@@ -17,7 +17,7 @@ appear in their CLI, presets and web form) and call ``render_strokes(strokes, pa
 with their own parameter object; :func:`rasterize` also returns coverage (E_cov of relaxation,
 ink coverage of pen and ink) and paints a window only (local re-rendering).
 
-How (``_kernels``): the canvas is cut into bands of rows; each band walks the strokes that
+How (``_render_kernels``): the canvas is cut into bands of rows; each band walks the strokes that
 overlap it, in painting order, and paints their rows inside the band, so the bands run in
 parallel without locks and the compositing order is kept.  Within a stroke, each polyline
 segment evaluates only the pixels of its quad (clipped at the bisectors of its joints, where
@@ -38,9 +38,9 @@ from .. import debug
 from ..errors import InputError, ParameterError
 from ..image import check_image
 from ..params import Params, param
-from .curves import _polylines
+from .curves import polylines
 from .model import StrokeSet
-from .texture import N_BINS, SUB_BINS, _light, stroke_texture_keys, texture_table
+from .texture import N_BINS, SUB_BINS, light_planar, stroke_texture_keys, texture_table
 
 __all__ = ["RenderParams", "Raster", "rasterize", "render_strokes"]
 
@@ -149,19 +149,19 @@ def _paint(strokes, p: RenderParams, canvas, seed, window, with_alpha: bool, wit
     n = len(strokes)
     if n == 0:
         return planes
-    from . import _kernels
+    from . import _render_kernels
 
-    vx, vy, voff = _polylines(strokes)
+    vx, vy, voff = polylines(strokes)
     if x0 or y0:
         vx -= np.float32(x0)
         vy -= np.float32(y0)
-    table = _aligned((len(vx), _kernels.TABLE_COLUMNS), np.float32)
+    table = _aligned((len(vx), _render_kernels.TABLE_COLUMNS), np.float32)
     sint = _aligned((n, 4), np.int64)
-    _kernels.segment_table(vx, vy, voff, strokes.radius, h, w, table, sint)
+    _render_kernels.segment_table(vx, vy, voff, strokes.radius, h, w, table, sint)
 
     band_rows = max(4, min(32, h // 16))  # >= 16 bands: work to share between the threads
     n_bands = -(-h // band_rows)
-    ptr, items = _kernels.band_lists(strokes.painting_order(), sint[:, 2], sint[:, 3], band_rows, n_bands)
+    ptr, items = _render_kernels.band_lists(strokes.painting_order(), sint[:, 2], sint[:, 3], band_rows, n_bands)
     perm = np.argsort((np.arange(n_bands) * 0.6180339887498949) % 1.0, kind="stable")
     if p.brush_texture:
         texture = texture_table(int(seed), p.bristle_strength, p.bristle_shade, _RIDGE)
@@ -173,7 +173,7 @@ def _paint(strokes, p: RenderParams, canvas, seed, window, with_alpha: bool, wit
     sflt[:, 0], sflt[:, 1], sflt[:, 2:5] = strokes.radius, strokes.opacity, strokes.color
     sflt[:, 5], sflt[:, 6], sflt[:, 7] = toff, prof, 0
     f = np.float32
-    _kernels.rasterize(planes, table, sint, sflt, ptr, items, perm.astype(np.int64), band_rows,
+    _render_kernels.rasterize(planes, table, sint, sflt, ptr, items, perm.astype(np.int64), band_rows,
                        texture, f(SUB_BINS / p.bristle_width),
                        f(_THICKNESS), bool(p.brush_texture), bool(with_height), bool(with_alpha))
     return planes
@@ -236,5 +236,5 @@ def render_strokes(strokes: StrokeSet, params: RenderParams | None = None, /, *,
         image = np.ascontiguousarray(np.moveaxis(planes[:3], 0, 2))
         return np.clip(image, 0.0, 1.0, out=image)
     debug.view("paint-height", planes[3], "scalar")
-    return _light(planes[:3], planes[3], p.height_scale, p.light_azimuth, p.light_elevation,
-                  p.specular, p.shininess)
+    return light_planar(planes[:3], planes[3], p.height_scale, p.light_azimuth, p.light_elevation,
+                        p.specular, p.shininess)

@@ -36,7 +36,7 @@ from ..errors import InputError, ParameterError
 from ..image import check_image
 
 __all__ = ["N_PROFILES", "N_BINS", "SUB_BINS", "bristle_table", "texture_table",
-           "stroke_texture_keys", "light_vectors", "paint_texture"]
+           "stroke_texture_keys", "light_vectors", "light_planar", "paint_texture"]
 
 N_PROFILES = 256
 N_BINS = 64  # bristles per profile (a power of two: indices wrap with a mask)
@@ -148,19 +148,19 @@ def paint_texture(image: np.ndarray, height: np.ndarray, *, height_scale: float 
         if not lo <= v <= hi:
             raise ParameterError(f"{name} must be in [{lo}, {hi}], got {v!r}")
     rgb = np.ascontiguousarray(np.moveaxis(img, 2, 0))
-    return _light(rgb, np.ascontiguousarray(h, dtype=np.float32), height_scale, light_azimuth,
-                  light_elevation, specular, shininess)
+    return light_planar(rgb, np.ascontiguousarray(h, dtype=np.float32), height_scale, light_azimuth,
+                        light_elevation, specular, shininess)
 
 
-def _light(rgb, height, height_scale, azimuth, elevation, specular, shininess) -> np.ndarray:
+def light_planar(rgb, height, height_scale, azimuth, elevation, specular, shininess) -> np.ndarray:
     """Bump-map planar ``(3, H, W)`` colours; the kernel call behind :func:`paint_texture`."""
-    from . import _kernels
+    from . import _texture_kernels
 
     L, Hv = light_vectors(azimuth, elevation)
     f = np.float32
     lut = (np.linspace(0.0, 1.0, 2049) ** float(shininess)).astype(f)
     flat = lut[int(min(f(Hv[2]) * f(lut.size - 1) + f(0.5), lut.size - 1))]  # as the kernel indexes
     out = np.empty((rgb.shape[1], rgb.shape[2], 3), dtype=f)
-    _kernels.light(rgb, height, out, f(height_scale), f(L[0]), f(L[1]), f(L[2]), f(Hv[0]), f(Hv[1]),
-                   f(Hv[2]), f(AMBIENT), f(specular), lut, f(flat))
+    _texture_kernels.light(rgb, height, out, f(height_scale), f(L[0]), f(L[1]), f(L[2]), f(Hv[0]),
+                           f(Hv[1]), f(Hv[2]), f(AMBIENT), f(specular), lut, f(flat))
     return out

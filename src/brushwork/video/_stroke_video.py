@@ -91,7 +91,7 @@ def carry_strokes(strokes: StrokeSet, motion) -> tuple[StrokeSet, np.ndarray, np
 
 def sample_colors(frame: np.ndarray, xy) -> np.ndarray:
     """Bilinear colours ``(n, 3)`` float32 of an RGB contract *frame* at points ``(n, 2)``."""
-    from ..strokes import _painter_kernels as K
+    from ..strokes import _sampling_kernels as K
 
     xy = np.asarray(xy, np.float32).reshape(-1, 2)
     out = np.empty((len(xy), 3), np.float32)

@@ -50,7 +50,7 @@ import numpy as np
 
 from ..params import param
 from ..registry import Reference
-from ..strokes.litwinowicz import LITWINOWICZ_1997, LitwinowiczParams, _nearest, grow_lengths
+from ..strokes.litwinowicz import LITWINOWICZ_1997, LitwinowiczParams, grow_lengths, nearest_sample
 from ._carried import CarriedPopulation
 from ._stroke_video import StrokeMotionParams, StrokeVideo
 from .litwinowicz_video import GrownPopulation
@@ -90,7 +90,7 @@ def _wrap(d: np.ndarray) -> np.ndarray:
 
 def _at(field: np.ndarray, xy: np.ndarray) -> np.ndarray:
     """*field* at the pixels nearest to the points *xy*."""
-    return _nearest(field, xy[:, 0], xy[:, 1])
+    return nearest_sample(field, xy[:, 0], xy[:, 1])
 
 
 class HaysEssaPopulation(GrownPopulation):

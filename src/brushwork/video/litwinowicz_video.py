@@ -38,9 +38,10 @@ from typing import Any
 
 import numpy as np
 
+from ..strokes.curves import CURVES
 from ..strokes.litwinowicz import (LITWINOWICZ_1997, LitwinowiczParams, grow_strokes, seed_grid,
                                    stroke_colors, stroke_directions, stroke_fields)
-from ..strokes.model import CURVES, StrokeSet
+from ..strokes.model import StrokeSet
 from ._carried import CarriedPopulation
 from ._stroke_video import (StrokeMotionParams, StrokeVideo, _join, _take,
                             age_and_fade, fade_factor, fill_in, fresh_keys, thin_out,

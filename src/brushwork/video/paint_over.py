@@ -349,11 +349,11 @@ class PaintOver:
         h, w = rgb.shape[:2]
         bg = (1.0, 1.0, 1.0)
         if self._layered:
-            from ..strokes.hertzmann import _CANVAS
+            from ..strokes.hertzmann import CANVAS_COLOURS
 
             canvas = self.params.canvas
             bg = tuple(float(v) for v in rgb.reshape(-1, 3).mean(axis=0)) if canvas == "mean" \
-                else _CANVAS[canvas]
+                else CANVAS_COLOURS[canvas]
         self._next_id = self._next_order = self._baseline = 0
         new, canvas, bare, _ = self._paint(rgb, StrokeSet.empty((h, w), background=bg), None)
         if not self._layered:

@@ -1,4 +1,6 @@
-"""numba kernels of the filters room.  Public functions in the sibling modules validate,
+"""numba kernels of the xy-separable bilateral filter
+(:func:`brushwork.filters.bilateral.xy_separable_bilateral_lab`), and the row normalisation that
+the other bilateral passes (:mod:`._bilateral_kernels`) share.  The public functions validate,
 allocate and call these; nothing here checks its arguments.
 
 Layout: colour kernels work on planar ``(3, H, W)`` float32 arrays so the innermost loop runs

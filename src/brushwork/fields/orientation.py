@@ -1,4 +1,4 @@
-"""Stroke orientation for the painters: from strong edges, interpolated into flat regions.
+"""Orientation fields for the painters: from strong edges, interpolated into flat regions.
 
 Litwinowicz (1997) orients each stroke normal to the gradient of the blurred image, and where
 the gradient magnitude is near zero he discards the gradient and interpolates the directions of
@@ -31,7 +31,7 @@ e.g. a few guide curves drawn into an empty field) are filled by the same interp
 
 Conventions: tangents are ``(H, W, 2)`` float32 unit vectors, component 0 = x (columns),
 1 = y (rows, down); angles are radians measured from +x towards +y (as in
-:func:`brushwork.fields.orientation_to_color`), taken mod pi.
+:func:`brushwork.fields.lic.orientation_to_color`), taken mod pi.
 """
 
 from __future__ import annotations
@@ -42,7 +42,7 @@ from .. import debug
 from ..errors import InputError
 
 __all__ = ["guide_field", "guide_tangent", "fill_orientation", "gradient_tangent",
-           "stroke_orientation", "check_mask"]
+           "stroke_orientation"]
 
 _COARSEST = 32      # px: the pyramid stops when both sides are at most this
 _OMEGA = np.float32(0.9)  # damping of the Jacobi sweeps on the finer levels
@@ -124,28 +124,6 @@ def guide_tangent(orientation, shape: tuple[int, int]) -> tuple[np.ndarray, np.n
     return (raw if known.all() else fill_orientation(raw, known)), known
 
 
-def check_mask(mask, shape: tuple[int, int], *, name: str = "emphasis") -> np.ndarray:
-    """A user mask as ``(H, W)`` float32 in [0, 1] (RGB masks are averaged over channels).
-
-    Raises
-    ------
-    InputError
-        Wrong size, non-float dtype, NaN or values outside [0, 1].
-    """
-    arr = np.asarray(mask)
-    if arr.dtype.kind != "f":
-        raise InputError(f"{name} must be a float image in [0, 1], got dtype {arr.dtype} "
-                         "(convert with brushwork.as_float32)")
-    if arr.ndim == 3 and arr.shape[2] == 3:
-        arr = arr.mean(axis=2)
-    if arr.shape != tuple(shape):
-        raise InputError(f"{name} must be a {shape[0]}x{shape[1]} grey image (the size of the input), "
-                         f"got shape {np.shape(mask)}")
-    if not np.isfinite(arr).all() or arr.min() < 0.0 or arr.max() > 1.0:
-        raise InputError(f"{name} values must be finite and in [0, 1]")
-    return np.ascontiguousarray(arr, dtype=np.float32)
-
-
 def _restrict(K, c, s, known):
     hh, ww = (c.shape[0] + 1) // 2, (c.shape[1] + 1) // 2
     oc = np.empty((hh, ww), np.float32)
@@ -186,7 +164,7 @@ def fill_orientation(tangent: np.ndarray, known: np.ndarray) -> np.ndarray:
     Solves ``Delta (cos 2t, sin 2t) = 0`` with the known pixels fixed and zero normal derivative
     at the image border (see the module docstring for the cascadic multigrid solver).
     """
-    from . import _painter_kernels as K
+    from . import _orientation_kernels as K
 
     t = np.ascontiguousarray(tangent, dtype=np.float32)
     known = np.ascontiguousarray(known, dtype=bool)

@@ -1,4 +1,4 @@
-"""Numba kernels of the stroke renderer (imported lazily by render.py and texture.py).
+"""numba kernels of the stroke renderer (imported lazily by :mod:`.render`).
 
 The canvas is cut into bands of rows.  Each band is an independent task: it walks the strokes
 that overlap it in painting order and paints their rows inside the band, so the strokes are
@@ -17,6 +17,7 @@ from numba.core import cgutils
 from numba.extending import intrinsic
 
 from ..jit import kernel, parallel_kernel, prange
+from ._curves_kernels import ceil_int, floor_int
 
 _FAR = np.float32(3.0e38)
 
@@ -57,136 +58,6 @@ def band_lists(seq, ylo, yhi, band_rows, n_bands):
     return ptr, items
 
 
-@kernel
-def _ceil(x):
-    """ceil of a float of moderate size as an int (without a libm call)."""
-    i = int(x)
-    return i + 1 if i < x else i
-
-
-@kernel
-def _floor(x):
-    i = int(x)
-    return i - 1 if i > x else i
-
-
-POLYLINE, CATMULL_ROM, BSPLINE = 0, 1, 2  # model.CURVES
-
-
-@kernel
-def _knot(distance, alpha):
-    """Knot spacing ``distance ** alpha`` (the centripetal 0.5 without a pow call)."""
-    if alpha == 0.5:
-        return math.sqrt(distance)
-    return distance ** alpha
-
-
-@kernel
-def _segment(points, base, m, kind, alpha, j):
-    """Cubic Bezier control points (8 floats) of segment *j* of one stroke (see curves.py).
-
-    Segment j joins P_j and P_j+1 (B-spline: the curve between the knots of P_j and P_j+1);
-    every kind uses the neighbours P_j-1 and P_j+2, mirrored at the stroke's ends.
-    """
-    if m == 1:
-        x = np.float64(points[base, 0])
-        y = np.float64(points[base, 1])
-        return x, y, x, y, x, y, x, y
-    x1, y1 = np.float64(points[base + j, 0]), np.float64(points[base + j, 1])
-    x2, y2 = np.float64(points[base + j + 1, 0]), np.float64(points[base + j + 1, 1])
-    if kind == POLYLINE or m == 2:
-        return (x1, y1, x1 + (x2 - x1) / 3, y1 + (y2 - y1) / 3, x2 - (x2 - x1) / 3, y2 - (y2 - y1) / 3,
-                x2, y2)
-    if j > 0:  # neighbours; mirrored phantom points 2 P0 - P1 and 2 Pm-1 - Pm-2 at the ends
-        x0, y0 = np.float64(points[base + j - 1, 0]), np.float64(points[base + j - 1, 1])
-    else:
-        x0, y0 = 2 * x1 - x2, 2 * y1 - y2
-    if j + 2 <= m - 1:
-        x3, y3 = np.float64(points[base + j + 2, 0]), np.float64(points[base + j + 2, 1])
-    else:
-        x3, y3 = 2 * x2 - x1, 2 * y2 - y1
-    if kind == BSPLINE:  # uniform cubic B-spline segment of (P_j-1, P_j, P_j+1, P_j+2)
-        return ((x0 + 4 * x1 + x2) / 6, (y0 + 4 * y1 + y2) / 6, (2 * x1 + x2) / 3, (2 * y1 + y2) / 3,
-                (x1 + 2 * x2) / 3, (y1 + 2 * y2) / 3, (x1 + 4 * x2 + x3) / 6, (y1 + 4 * y2 + y3) / 6)
-    length = math.sqrt((x2 - x1) ** 2 + (y2 - y1) ** 2)
-    if length < 1e-6:
-        return x1, y1, x1, y1, x2, y2, x2, y2
-    dt1 = _knot(length, alpha)
-    dt0 = _knot(math.sqrt((x1 - x0) ** 2 + (y1 - y0) ** 2), alpha)
-    dt2 = _knot(math.sqrt((x3 - x2) ** 2 + (y3 - y2) ** 2), alpha)
-    if dt0 < 1e-6:
-        dt0 = dt1
-    if dt2 < 1e-6:
-        dt2 = dt1
-    t1x = ((x1 - x0) / dt0 - (x2 - x0) / (dt0 + dt1) + (x2 - x1) / dt1) * dt1
-    t1y = ((y1 - y0) / dt0 - (y2 - y0) / (dt0 + dt1) + (y2 - y1) / dt1) * dt1
-    t2x = ((x2 - x1) / dt1 - (x3 - x1) / (dt1 + dt2) + (x3 - x2) / dt2) * dt1
-    t2y = ((y2 - y1) / dt1 - (y3 - y1) / (dt1 + dt2) + (y3 - y2) / dt2) * dt1
-    return x1, y1, x1 + t1x / 3, y1 + t1y / 3, x2 - t2x / 3, y2 - t2y / 3, x2, y2
-
-
-@kernel
-def _pieces(b0x, b0y, b1x, b1y, b2x, b2y, b3x, b3y, tol):
-    """Wang's bound: chords of 1/k of the parameter stay within *tol* of the cubic."""
-    d2 = max((b0x - 2 * b1x + b2x) ** 2 + (b0y - 2 * b1y + b2y) ** 2,
-             (b1x - 2 * b2x + b3x) ** 2 + (b1y - 2 * b2y + b3y) ** 2)
-    k = math.sqrt(0.75 * math.sqrt(d2) / tol)
-    return min(max(_ceil(min(k, 512.0)), 1), 512)
-
-
-@parallel_kernel
-def bezier_fill(points, offsets, curve, seg_off, alpha, out):
-    """Bezier control points ``out (S, 4, 2)`` of every segment of every stroke."""
-    for s in prange(offsets.size - 1):
-        base = offsets[s]
-        m = offsets[s + 1] - base
-        for j in range(seg_off[s + 1] - seg_off[s]):
-            c = _segment(points, base, m, curve[s], alpha, j)
-            g = seg_off[s] + j
-            for q in range(4):
-                out[g, q, 0] = c[2 * q]
-                out[g, q, 1] = c[2 * q + 1]
-
-
-@parallel_kernel
-def flatten_count(points, offsets, curve, nseg, alpha, tol, count):
-    """Number of polyline vertices of each stroke (all segments' pieces + the end point)."""
-    for s in prange(offsets.size - 1):
-        base = offsets[s]
-        m = offsets[s + 1] - base
-        total = 1
-        for j in range(nseg[s]):
-            c = _segment(points, base, m, curve[s], alpha, j)
-            total += _pieces(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], tol[s])
-        count[s] = total
-
-
-@parallel_kernel
-def flatten_fill(points, offsets, curve, nseg, alpha, tol, voff, vx, vy):
-    """Vertices of each stroke's polyline at ``voff`` (as counted by :func:`flatten_count`)."""
-    for s in prange(offsets.size - 1):
-        base = offsets[s]
-        m = offsets[s + 1] - base
-        k = voff[s]
-        c = _segment(points, base, m, curve[s], alpha, 0)
-        for j in range(nseg[s]):
-            c = _segment(points, base, m, curve[s], alpha, j)
-            n = _pieces(c[0], c[1], c[2], c[3], c[4], c[5], c[6], c[7], tol[s])
-            for i in range(n):
-                t = i / n
-                u = 1.0 - t
-                w0 = u * u * u
-                w1 = 3.0 * u * u * t
-                w2 = 3.0 * u * t * t
-                w3 = t * t * t
-                vx[k] = w0 * c[0] + w1 * c[2] + w2 * c[4] + w3 * c[6]
-                vy[k] = w0 * c[1] + w1 * c[3] + w2 * c[5] + w3 * c[7]
-                k += 1
-        vx[k] = c[6]
-        vy[k] = c[7]
-
-
-# Columns of the segment table, one row per polyline vertex (a stroke's last row holds only AX, AY).
 # Half-planes are stored relative to an anchor vertex as (1 / nx or 0, ny, c): for a pixel at
 # (anchor_x + px, anchor_y + e), nx px + ny e >= c.
 (AX, AY, UX, UY, LEN, Y_LO, Y_HI, INV_UY, CR_LO, CR_HI,
@@ -241,8 +112,8 @@ def segment_table(vx, vy, voff, rad, height, width, table, sint):
             ymax = max(ymax, vy[k])
             table[k, AX] = vx[k]
             table[k, AY] = vy[k]
-        lo = _ceil(min(max(ymin - reach, -2.0), height + 1.0))
-        hi = _floor(min(max(ymax + reach, -2.0), height + 1.0))
+        lo = ceil_int(min(max(ymin - reach, -2.0), height + 1.0))
+        hi = floor_int(min(max(ymax + reach, -2.0), height + 1.0))
         sint[s, 0] = v0
         sint[s, 1] = last - v0
         if xmax + reach < 0 or xmin - reach > width - 1 or hi < 0 or lo > height - 1:
@@ -342,8 +213,8 @@ def _row_span(seg, end, yc, W):
     hi = ax + (eu + seg[CR_HI]) * iu if iu != 0 else _BIG
     lo, hi = _bounds(lo, hi, ax, e, seg[S_INV], seg[S_NY], seg[S_C])
     lo, hi = _bounds(lo, hi, end[AX], yc - end[AY], seg[E_INV], seg[E_NY], seg[E_C])
-    il = _ceil(min(max(lo, np.float32(-1.0)), np.float32(W)))
-    ih = _floor(max(min(hi, np.float32(W)), np.float32(-1.0)))
+    il = ceil_int(min(max(lo, np.float32(-1.0)), np.float32(W)))
+    ih = floor_int(max(min(hi, np.float32(W)), np.float32(-1.0)))
     return max(il, 0), min(ih, W - 1)
 
 
@@ -418,8 +289,8 @@ def rasterize(planes, table, sint, sflt, band_ptr, band_items, band_perm, band_r
             for j in range(nseg):  # each segment's quad, row by row: squared distances, minimum
                 seg = table[v0 + j]
                 end = table[v0 + j + 1]
-                j0 = max(ya, _ceil(seg[Y_LO]))
-                j1 = min(yb, _floor(seg[Y_HI]))
+                j0 = max(ya, ceil_int(seg[Y_LO]))
+                j1 = min(yb, floor_int(seg[Y_HI]))
                 ux = seg[UX]
                 uy = seg[UY]
                 length = seg[LEN]
@@ -495,37 +366,3 @@ def rasterize(planes, table, sint, sflt, band_ptr, band_items, band_perm, band_r
                     if with_alpha:
                         planes[alpha_plane, py, xi] += cov * (one - planes[alpha_plane, py, xi])
                     dist[yy, xi] = _FAR
-
-
-@parallel_kernel
-def light(rgb, height, out, scale, lx, ly, lz, hx, hy, hz, ambient, specular, spec_lut, spec_flat):
-    """Bump-map planar *rgb* ``(3, H, W)`` with *height*; write interleaved *out* ``(H, W, 3)``.
-
-    Normal ``N ~ (-scale dh/dx, -scale dh/dy, 1)`` (central differences, edges replicated);
-    diffuse ``ambient + (1 - ambient) max(N.L, 0)`` divided by its flat value, plus
-    ``specular * max((N.H)^n - (z.H)^n, 0)`` from the lookup table *spec_lut* over ``N.H``.
-    A flat height field therefore leaves the colours exactly as they are.
-    """
-    H = rgb.shape[1]
-    W = rgb.shape[2]
-    flat = ambient + (1 - ambient) * lz
-    last = spec_lut.size - 1
-    half = np.float32(0.5) * scale
-    for y in prange(H):
-        ym = max(y - 1, 0)
-        yp = min(y + 1, H - 1)
-        fy = half if (yp - ym) == 2 else scale
-        for x in range(W):
-            xm = max(x - 1, 0)
-            xp = min(x + 1, W - 1)
-            fx = half if (xp - xm) == 2 else scale
-            nx = -(height[y, xp] - height[y, xm]) * fx
-            ny = -(height[yp, x] - height[ym, x]) * fy
-            inv = np.float32(1.0) / math.sqrt(nx * nx + ny * ny + 1)
-            ndl = (nx * lx + ny * ly + lz) * inv
-            diffuse = (ambient + (1 - ambient) * max(ndl, np.float32(0.0))) / flat
-            ndh = max((nx * hx + ny * hy + hz) * inv, np.float32(0.0))
-            spec = specular * max(spec_lut[np.uint64(min(ndh * last + np.float32(0.5), last))] - spec_flat,
-                                  np.float32(0.0))
-            for c in range(3):
-                out[y, x, c] = min(max(rgb[c, y, x] * diffuse + spec, np.float32(0.0)), np.float32(1.0))
