@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import contextlib
 import os
-import secrets
 from fractions import Fraction
 from pathlib import Path
 
 from ..errors import InputError
+from .atomic import commit, temporary_path
 
 __all__ = ["concat_video", "concat_frames"]
 
@@ -56,7 +56,7 @@ def concat_video(files: list[tuple[Path, int]], out_path: Path, *, fps, audio, c
         _reencode(files, out_path, fps=fps, audio=audio, crf=crf, preset=preset)
         return
     delay = max(delays)
-    tmp = out_path.parent / f".{out_path.name[:100]}.{secrets.token_hex(8)}.tmp"
+    tmp = temporary_path(out_path)
     out = track = None
     try:
         out = av.open(os.fspath(tmp), "w", format=fmt, options={"movflags": "+faststart"})
@@ -85,9 +85,7 @@ def concat_video(files: list[tuple[Path, int]], out_path: Path, *, fps, audio, c
             track.close()
         out.close()
         out = None
-        with open(tmp, "rb+") as f:
-            os.fsync(f.fileno())
-        os.replace(tmp, out_path)
+        commit(tmp, out_path)
     except (av.FFmpegError, OSError) as exc:
         raise InputError(f"{where}: {error_reason(exc)}") from exc
     finally:

@@ -40,7 +40,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import secrets
 import weakref
 from fractions import Fraction
 from pathlib import Path
@@ -52,6 +51,7 @@ from ..image import check_image, to_rgb
 from .encoding import DEFAULT_CRF, DEFAULT_PRESET, X264_PRESETS, EncoderParams
 from ._audio import AUDIO_COPY_CODECS, AudioTrack, audio_format
 from .containers import CONTAINER_NAMES, import_av, check_input, is_video_file, sniff_container
+from .atomic import commit, temporary_path
 from .paths import check_target, error_reason, quote_path
 from .sequences import (ImageSequenceReader, ImageSequenceWriter, as_fps, frame_range,
                         is_sequence_pattern)
@@ -296,7 +296,7 @@ class VideoWriter:
         if audio_from is not None and not hasattr(audio_from, "has_audio"):
             audio_format(audio_from)  # a bad audio source fails now, before any work
         self._audio_from = audio_from
-        self._tmp = self.path.parent / f".{self.path.name[:100]}.{secrets.token_hex(8)}.tmp"
+        self._tmp = temporary_path(self.path)
         self._container = self._video = self._audio = self.size = None
         self.frames_written = 0
         self.closed = False
@@ -380,9 +380,7 @@ class VideoWriter:
                 self._audio.mux_until(float("inf"))
                 self._audio.close()
             self._container.close()
-            with open(self._tmp, "rb+") as f:
-                os.fsync(f.fileno())
-            os.replace(self._tmp, self.path)
+            commit(self._tmp, self.path)
         except (av.FFmpegError, OSError) as exc:
             self.abort()
             raise InputError(f"{self._where}: {error_reason(exc)}") from exc
@@ -391,12 +389,6 @@ class VideoWriter:
             raise
         self.closed = True
         self._finalizer.detach()
-        with contextlib.suppress(OSError):
-            dfd = os.open(self.path.parent, os.O_RDONLY)
-            try:
-                os.fsync(dfd)
-            finally:
-                os.close(dfd)
 
     def abort(self) -> None:
         """Stop and remove the temporary file; the final path is left as it was."""
