@@ -219,3 +219,22 @@ def test_no_flow_is_estimated_for_a_stylizer_that_does_not_use_it(bunny, tmp_pat
 def test_driver_params_are_declared_once():
     for info in DriverParams.describe():
         assert info.description.endswith(".") and info.bounded
+
+
+def test_an_odd_sized_video_comes_out_at_its_size_and_measures(bunny, tmp_path):
+    """321 x 241 in, 321 x 241 out (PyAV and OpenCV), and `coherence` takes the pair."""
+    odd = tmp_path / "odd.mp4"
+    with VideoReader(bunny, stop=8) as r, VideoWriter(odd, fps=r.fps, crf=12) as w:
+        for f in r:
+            w.write(cv2.resize(f, (321, 241), interpolation=cv2.INTER_AREA))
+    out = tmp_path / "o.mp4"
+    render_video("abstraction", odd, out, driver={"chunk_frames": 3})
+    with VideoReader(out) as r:
+        assert r.size == (321, 241) and r.frame_count == 8
+    cap = cv2.VideoCapture(str(out))
+    ok, bgr = cap.read()
+    cap.release()
+    assert ok and bgr.shape == (241, 321, 3)
+    from brushwork.cli.main import main
+
+    assert main(["-q", "coherence", str(odd), str(out), "--json"]) == 0

@@ -202,17 +202,25 @@ def test_rotation_is_applied_like_exif(tmp_path):
     assert frame[60:, :4].min() > 0.9 and frame[:8, :].max() < 0.1  # mark now at bottom left
 
 
-def test_odd_sizes_are_padded_to_even(tmp_path):
-    img = skimage.data.astronaut()[:21, :33].astype(np.float32) / 255
+@pytest.mark.parametrize("size", [(33, 21), (321, 241), (320, 241), (321, 240)])
+def test_odd_sizes_decode_at_their_exact_size(tmp_path, size):
+    """PyAV and OpenCV's own decoder both see the input's size (4:4:4 for odd sizes)."""
+    w, h = size
+    img = np.ascontiguousarray(skimage.data.astronaut()[:h, :w].astype(np.float32) / 255)
     out = tmp_path / "odd.mp4"
-    with VideoWriter(out, fps=Fraction(30000, 1001), crf=0) as w:
+    with VideoWriter(out, fps=Fraction(30000, 1001), crf=0) as w_:
         for _ in range(3):
-            w.write(img)
-        w.write(img[..., 0])  # gray frames become RGB
+            w_.write(img)
+        w_.write(img[..., 0])  # gray frames become RGB
     with VideoReader(out) as r:
-        assert r.size == (34, 22) and r.fps == Fraction(30000, 1001) and r.frame_count == 4
+        assert r.size == (w, h) and r.fps == Fraction(30000, 1001) and r.frame_count == 4
         frames = list(r)
-    assert np.abs(frames[0][:21, :33] - img).mean() < 0.02
+    assert np.abs(frames[0] - img).mean() < 0.02
+    cap = cv2.VideoCapture(str(out))
+    ok, bgr = cap.read()
+    cap.release()
+    assert ok and bgr.shape == (h, w, 3)
+    assert np.abs(bgr[..., ::-1] / 255.0 - img).mean() < 0.03
 
 
 def test_is_video_file_sniffs_content(tmp_path, keyed):

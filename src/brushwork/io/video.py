@@ -26,8 +26,12 @@ Frame range
 Writing
     :class:`VideoWriter` encodes H.264 (libx264, CRF, yuv420p, BT.709 limited range, tagged)
     into MP4 (``.mp4``, ``.m4v``) or QuickTime (``.mov``) with the index at the front
-    (``faststart``).  Odd sizes are padded to even by repeating the last column/row (4:2:0
-    needs even sizes).  Frames get the timestamps ``i / fps`` (constant frame rate).  It writes
+    (``faststart``).  A frame with an odd width or height is encoded in 4:4:4 (High 4:4:4
+    profile, yuv444p) at its exact size: 4:2:0 needs even sizes, and H.264 can only crop 4:2:0
+    by whole chroma samples (2 pixels), so padding would change the decoded size.  PyAV,
+    FFmpeg and OpenCV decode it at the exact size; hardware decoders and some browsers do not
+    play 4:4:4 (crop to even sizes for those).  Frames get the timestamps ``i / fps``
+    (constant frame rate).  It writes
     a hidden temporary file in the target folder and renames it over the final path at
     :meth:`VideoWriter.close`; :meth:`VideoWriter.abort` (or an exception inside ``with``)
     removes it, so the final path is never half-written.  ``audio_from`` copies the first audio
@@ -314,7 +318,8 @@ class VideoWriter:
                                   options={"movflags": "+faststart"})
         s = self._container.add_stream("libx264", rate=self.fps,
                                        options={"crf": str(self.crf), "preset": self.preset})
-        s.width, s.height, s.pix_fmt = w + w % 2, h + h % 2, "yuv420p"
+        self._pix_fmt = "yuv444p" if (w % 2 or h % 2) else "yuv420p"  # see the module doc
+        s.width, s.height, s.pix_fmt = w, h, self._pix_fmt
         cc = s.codec_context
         cc.time_base = 1 / self.fps
         cc.colorspace = cc.color_primaries = cc.color_trc = 1  # BT.709
@@ -345,10 +350,8 @@ class VideoWriter:
             if self._container is None:
                 self._setup(h, w)
             q = np.rint(img * np.float32(255)).astype(np.uint8)
-            if w % 2 or h % 2:
-                q = np.pad(q, ((0, h % 2), (0, w % 2), (0, 0)), mode="edge")
             vf = self._reformatter.reformat(av.VideoFrame.from_ndarray(q, format="rgb24"),
-                                            format="yuv420p", dst_colorspace="itu709",
+                                            format=self._pix_fmt, dst_colorspace="itu709",
                                             dst_color_range=1)
             vf.pts = self.frames_written
             self._mux(self._video.encode(vf))
