@@ -42,7 +42,7 @@ from . import images
 from .paths import error_reason, quote_path
 
 __all__ = ["DEFAULT_FPS", "ImageSequenceReader", "ImageSequenceWriter", "FrameStore",
-           "is_sequence_pattern", "frame_range", "as_fps"]
+           "is_sequence_pattern", "frame_range", "as_fps", "list_frames"]
 
 DEFAULT_FPS = Fraction(25)
 """Frame rate given to an image sequence when none is passed."""
@@ -99,7 +99,8 @@ def _pattern_regex(name: str) -> re.Pattern:
     return re.compile("".join(parts) + re.escape(name[pos:]))
 
 
-def _list_frames(source) -> list[Path]:
+def list_frames(source) -> list[Path]:
+    """The frame files of a folder or printf pattern, in order (see the module: Sequences in)."""
     path = Path(os.fsdecode(source))
     where = f"cannot read {quote_path(source)}"
     if path.is_dir():
@@ -152,7 +153,7 @@ class ImageSequenceReader:
         self.start, self.stop = frame_range(start, stop)
         self.fps = as_fps(fps)
         self.time_base = 1 / self.fps
-        files = _list_frames(source)
+        files = list_frames(source)
         if self.start >= len(files):
             raise InputError(f"cannot read {quote_path(source)}: start={self.start} is past the "
                              f"end ({len(files)} frames)")
@@ -276,7 +277,7 @@ def _source_files(source) -> list:
             out += item
         elif Path(os.fsdecode(item)).is_dir() or is_sequence_pattern(item):
             try:
-                out += _list_frames(item)
+                out += list_frames(item)
             except InputError:
                 pass
         else:
@@ -354,3 +355,6 @@ class FrameStore:
     @property
     def closed(self) -> bool:
         return not self._finalizer.alive
+
+
+_list_frames = list_frames  # the old private spelling, until io/muxing.py imports list_frames

@@ -43,7 +43,7 @@ from ..params import param
 from ..registry import Reference, register
 from ..rng import as_generator
 from .curves import CURVES
-from .litwinowicz import blurred_intensity, hole_dabs, nearest_sample, render_painting
+from .litwinowicz import bilinear_colors, blurred_intensity, hole_dabs, nearest_sample, render_painting
 from .model import StrokeSet
 from .render import RenderParams
 
@@ -112,10 +112,7 @@ def _stroke_set(points, radius, color, order, opacity, rgb, meta) -> StrokeSet:
 
 
 def _sample(rgb, cx, cy, noise, rng):
-    from . import _sampling_kernels as K
-
-    color = np.empty((cx.size, 3), np.float32)
-    K.sample_rgb(rgb, cx.astype(np.float32), cy.astype(np.float32), color)
+    color = bilinear_colors(rgb, cx.astype(np.float32), cy.astype(np.float32))
     if noise > 0:
         color = np.clip(color + rng.uniform(-noise, noise, color.shape), 0.0, 1.0)
     return color

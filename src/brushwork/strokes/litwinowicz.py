@@ -52,7 +52,7 @@ from .render import RenderParams, render_strokes
 
 __all__ = ["LitwinowiczParams", "litwinowicz", "render_painting", "LITWINOWICZ_1997", "StrokeFields",
            "stroke_fields", "stroke_directions", "stroke_colors", "grow_strokes", "grow_lengths", "seed_grid",
-           "nearest_sample", "blurred_intensity", "hole_dabs"]
+           "nearest_sample", "bilinear_colors", "blurred_intensity", "hole_dabs"]
 
 LITWINOWICZ_1997 = Reference("Peter Litwinowicz", "Processing images and video for an impressionist effect",
                              "SIGGRAPH", 1997)
@@ -135,6 +135,16 @@ def seed_grid(shape: tuple[int, int], spacing: float, jitter: float, rng) -> tup
     x = x + rng.uniform(-0.5, 0.5, n) * (jitter * sx)
     y = y + rng.uniform(-0.5, 0.5, n) * (jitter * sy)
     return np.clip(x, -0.5, w - 0.5), np.clip(y, -0.5, h - 0.5)
+
+
+def bilinear_colors(rgb: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
+    """Colours ``(n, 3)`` float32 of an ``(H, W, 3)`` float32 image at the points ``(x, y)``
+    (float32 arrays), bilinear, clamped to the border pixels, exact at pixel centres."""
+    from . import _sampling_kernels as K
+
+    out = np.empty((np.size(x), 3), np.float32)
+    K.sample_rgb(rgb, x, y, out)
+    return out
 
 
 def nearest_sample(field: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray:
@@ -297,10 +307,7 @@ def stroke_colors(fields: StrokeFields, cx, cy, dcol, dint) -> np.ndarray:
     """Colours ``(n, 3)`` of strokes centred at ``(cx, cy)``: the colour source sampled
     bilinearly, plus the per-channel change *dcol* ``(n, 3)``, times the intensity factor *dint*
     ``(n,)``, clipped to [0, 1]."""
-    from . import _sampling_kernels as K
-
-    color = np.empty((np.size(cx), 3), np.float32)
-    K.sample_rgb(fields.source, np.asarray(cx, np.float32), np.asarray(cy, np.float32), color)
+    color = bilinear_colors(fields.source, np.asarray(cx, np.float32), np.asarray(cy, np.float32))
     return np.clip((color + dcol) * np.asarray(dint)[:, None], 0.0, 1.0)
 
 

@@ -17,9 +17,9 @@ import numpy as np
 from ..errors import InputError
 from ..image import check_image, to_rgb
 from ..strokes.model import StrokeSet
-from ._stroke_video import (StrokeMotionParams, _join, _take, age_and_fade, anchors,
-                            carry_strokes, fade_factor, fresh_keys, median_spacing, pack_strokes,
-                            sample_colors, thin_out, underpainting, unpack_strokes)
+from ._stroke_video import (StrokeMotionParams, age_and_fade, anchors, carry_strokes, fade_factor,
+                            fresh_keys, join_columns, median_spacing, pack_strokes, sample_colors,
+                            take_columns, thin_out, underpainting, unpack_strokes)
 
 __all__ = ["CarriedPopulation"]
 
@@ -52,7 +52,7 @@ class CarriedPopulation:
             return int(hit[0])
         row = {"group": np.array([g]), "spacing": np.array([median_spacing(xy)]),
                "lo": np.array([order.min(initial=0.0)]), "hi": np.array([order.max(initial=0.0)])}
-        self.layers = _join(self.layers, row)
+        self.layers = join_columns(self.layers, row)
         return len(self.layers["group"]) - 1
 
     def start(self, frame, rng, seed) -> None:
@@ -111,7 +111,7 @@ class CarriedPopulation:
             dying[sel[~thin_out(xy[sel], d, rng)]] = True
         drop = age_and_fade(cols, dying, self.fade_frames) | ~inside
         keep = ~drop
-        self.base, xy, self.cols = s.select(keep), xy[keep], _take(cols, keep)
+        self.base, xy, self.cols = s.select(keep), xy[keep], take_columns(cols, keep)
         alive = self.cols["fade"] < 0
         now = self._coverage(self.base.select(alive))
         before = warp(self.alpha, motion.backward)
@@ -156,7 +156,7 @@ class CarriedPopulation:
         self.base = StrokeSet.concatenate([self.base, born])
         new = {"offset": born.color - self._samples(frame, fxy[idx], fgroup[idx]), "group": fgroup[idx],
                "age": np.zeros(m, np.int64), "fade": np.full(m, -1, np.int64)}
-        self.cols = _join(self.cols, new)
+        self.cols = join_columns(self.cols, new)
 
     def current(self) -> StrokeSet:
         f = fade_factor(self.cols["age"], self.cols["fade"], self.fade_frames)

@@ -47,7 +47,7 @@ __all__ = ["StrokeMotionParams", "StrokeVideo", "anchors", "carry_strokes",
            "sample_colors", "recolor", "thin_out", "fill_in", "big_triangles", "Triangulation",
            "underpainting",
            "fresh_keys", "rng_state", "rng_from_state", "pack_strokes", "unpack_strokes",
-           "median_spacing"]
+           "median_spacing", "take_columns", "join_columns"]
 
 _FIELDS = ("points", "offsets", "radius", "color", "opacity", "order", "id", "curve")
 
@@ -91,12 +91,10 @@ def carry_strokes(strokes: StrokeSet, motion) -> tuple[StrokeSet, np.ndarray, np
 
 def sample_colors(frame: np.ndarray, xy) -> np.ndarray:
     """Bilinear colours ``(n, 3)`` float32 of an RGB contract *frame* at points ``(n, 2)``."""
-    from ..strokes import _sampling_kernels as K
+    from ..strokes.litwinowicz import bilinear_colors
 
     xy = np.asarray(xy, np.float32).reshape(-1, 2)
-    out = np.empty((len(xy), 3), np.float32)
-    K.sample_rgb(frame, np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]), out)
-    return out
+    return bilinear_colors(frame, np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1]))
 
 
 def recolor(strokes: StrokeSet, frame: np.ndarray, offset=None, xy=None) -> StrokeSet:
@@ -254,11 +252,13 @@ def unpack_strokes(d) -> StrokeSet:
                      curve=np.asarray(d["curve"]), background=tuple(np.asarray(d["background"])))
 
 
-def _take(cols: dict[str, np.ndarray], idx) -> dict[str, np.ndarray]:
+def take_columns(cols: dict[str, np.ndarray], idx) -> dict[str, np.ndarray]:
+    """The rows *idx* of every per-stroke column array of *cols*."""
     return {k: v[idx] for k, v in cols.items()}
 
 
-def _join(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+def join_columns(a: dict[str, np.ndarray], b: dict[str, np.ndarray]) -> dict[str, np.ndarray]:
+    """The per-stroke columns of *a* followed by those of *b* (same keys)."""
     return {k: np.concatenate([a[k], b[k]]) for k in a}
 
 

@@ -43,9 +43,8 @@ from ..strokes.litwinowicz import (LITWINOWICZ_1997, LitwinowiczParams, grow_str
                                    stroke_colors, stroke_directions, stroke_fields)
 from ..strokes.model import StrokeSet
 from ._carried import CarriedPopulation
-from ._stroke_video import (StrokeMotionParams, StrokeVideo, _join, _take,
-                            age_and_fade, fade_factor, fill_in, fresh_keys, thin_out,
-                            underpainting)
+from ._stroke_video import (StrokeMotionParams, StrokeVideo, age_and_fade, fade_factor, fill_in,
+                            fresh_keys, join_columns, take_columns, thin_out, underpainting)
 from .temporal import register_temporal
 
 __all__ = ["LitwinowiczVideo", "LitwinowiczVideoParams", "GrownPopulation", "LITWINOWICZ_1997"]
@@ -138,7 +137,7 @@ class GrownPopulation:
             parts.append(self._draw(rng, xy, layer, lo + rng.permutation(len(xy))))
         self.cols = parts[0]
         for part in parts[1:]:
-            self.cols = _join(self.cols, part)
+            self.cols = join_columns(self.cols, part)
         self.cols["age"][:] = max(self.fade_frames, 1)
         self._paint(frame, fields, np.ones(len(self.cols["x"]), bool))
 
@@ -158,14 +157,14 @@ class GrownPopulation:
             sel = sel[~dying[sel]]
             dying[sel[~thin_out(xy[sel], self.options.min_distance * self._spacing(layer), rng)]] = True
         keep = ~(age_and_fade(cols, dying, self.fade_frames) | ~inside)
-        self.cols, xy = _take(cols, keep), xy[keep]
+        self.cols, xy = take_columns(cols, keep), xy[keep]
         n = len(xy)
         for layer in range(len(self.scales)):
             alive = (self.cols["layer"] == layer) & (self.cols["fade"] < 0)
             new = self._births(rng, fields, xy[alive], layer, self.options.birth_passes)
             if len(new):
                 keys = fresh_keys(rng, len(new), *self.ranges[layer])
-                self.cols = _join(self.cols, self._draw(rng, new, layer, keys))
+                self.cols = join_columns(self.cols, self._draw(rng, new, layer, keys))
                 xy = np.concatenate([xy, new])
         self._paint(frame, fields, np.arange(len(xy)) >= n)
 
