@@ -1,17 +1,19 @@
-"""``brushwork coherence``: the temporal coherence of a stylized video against its original.
+"""``brushwork coherence``: the temporal coherence and fidelity of a stylized video against
+its original (:mod:`brushwork.metrics`), optionally beside a per-frame baseline.
 
-(``brushwork run``'s video options are generated from the render request in
-:mod:`.request_options`.)  The frame-range options are VideoRequest's own declarations.
+The frame-range options are VideoRequest's own declarations and the ``--cut-*`` options the
+scene-cut detector's, as for ``brushwork run``: the same settings find the same cuts.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import click
 
 from .app import Mode, ProgressBar, cli
-from .options import option_for, collect_overrides, parameter_options
+from .options import collect_overrides, option_for, parameter_options
 
 __all__ = ["coherence_command"]
 
@@ -20,6 +22,13 @@ def _range_options():
     from ..request import VideoRequest
 
     return [option_for(VideoRequest.info(name)) for name in ("start", "stop", "fps")]
+
+
+def _cut_options():
+    from ..video.shots import SceneCutParams
+
+    return [option_for(dataclasses.replace(info, name=f"cut_{info.name}"))
+            for info in SceneCutParams.describe()]
 
 
 def _coherence_params():
@@ -31,82 +40,165 @@ def _coherence_params():
 @cli.command("coherence")
 @click.argument("original", type=click.Path(path_type=str))
 @click.argument("stylized", type=click.Path(path_type=str))
+@click.option("--baseline", type=click.Path(path_type=str), default=None, metavar="VIDEO",
+              help="The same technique rendered with --temporal per-frame: every figure is also "
+                   "given as a ratio to its own.")
+@click.option("--cuts", "cuts_text", default=None, metavar="N,N,...",
+              help="Frames (of ORIGINAL's range) that start a shot, as a render's report lists "
+                   "them; default: found by the render's scene-cut detector (--cut-* options).")
+@click.option("--cuts-from", type=click.Path(dir_okay=False, path_type=str), default=None,
+              metavar="REPORT.json", help="Take --cuts from a render's report (its resets).")
 @click.option("--json", "as_json", is_flag=True, help="Print the metrics as JSON.")
 @click.pass_obj
-def coherence_command(mode: Mode, original: str, stylized: str, as_json: bool, **values) -> None:
-    """Temporal coherence of STYLIZED against ORIGINAL: warping error, flicker, shower door.
+def coherence_command(mode: Mode, original: str, stylized: str, baseline, cuts_text, cuts_from,
+                      as_json: bool, **values) -> None:
+    """Temporal coherence and fidelity of STYLIZED against ORIGINAL.
 
     \b
     warping error  Lai et al. 2018: MSE of the next stylized frame warped back by the
-                   original's flow, over pixels that are not occluded (lower is better)
+                   original's flow, over pixels not occluded (lower is more coherent; a
+                   frozen video scores 0, so read it with the stale share)
     flicker        mean frame-to-frame change where the original is static (lower is better)
     shower door    0 marks move with the content, 1 glued to the screen, ~0.5 redrawn
+    stale share    share of pixels whose low-passed colour is far from the original's:
+                   paint that no longer shows what the frame shows (compare with --baseline:
+                   a style's own colour changes count too)
+    texture energy how much visible mark-making the frames have (lower than the baseline's:
+                   washed out)
+    Pairs across scene cuts are left out of the first three; the cuts used are printed.
     """
     from ..errors import InputError
     from ..io.video import open_reader
     from ..metrics.temporal import CoherenceMeter
     from ..progress import report, reporting
-
     from ..request import VideoRequest
+    from ..video.shots import SceneCutParams
 
     given = {k: values.pop(k) for k in ("start", "stop", "fps")}
     VideoRequest.parse({k: v for k, v in given.items() if v is not None})  # bounds, one line
     start, stop, fps = given["start"], given["stop"], given["fps"]
     if start is not None and stop is not None and stop <= start:
         raise click.UsageError(f"--stop ({stop}) must be after --start ({start})")
+    cut_values = {k[4:]: values.pop(k) for k in list(values) if k.startswith("cut_")}
+    cut_params = SceneCutParams.parse({k: v for k, v in cut_values.items() if v is not None})
+    cuts = _cuts(cuts_text, cuts_from)
     params = _coherence_params().parse(collect_overrides(_coherence_params(), values))
-    meter = CoherenceMeter(params)
+    meters = [CoherenceMeter(params, cuts=cuts, cut_params=cut_params)]
+    paths = [stylized] + ([baseline] if baseline else [])
+    if baseline:  # the baseline's pairs are the same: the first meter finds the cuts
+        meters.append(CoherenceMeter(params, cuts=()))
     bar = ProgressBar(mode.quiet or as_json)
-    with open_reader(original, start=start, stop=stop, fps=fps) as a, \
-            open_reader(stylized, fps=fps) as b:
-        na, nb = a.frame_count, b.frame_count
-        if na is not None and nb is not None and na != nb:
-            raise InputError(f"the videos differ in length: {original!r} has {na} frames"
-                             f"{' in the range' if start or stop else ''}, {stylized!r} {nb}")
-        if a.size != b.size:
-            raise InputError(f"the videos differ in size: {original!r} is {a.size[0]} x "
-                             f"{a.size[1]}, {stylized!r} {b.size[0]} x {b.size[1]}")
+    readers = [open_reader(original, start=start, stop=stop, fps=fps)]
+    try:
+        readers += [open_reader(p, fps=fps) for p in paths]
+        a = readers[0]
+        for path, b in zip(paths, readers[1:]):
+            na, nb = a.frame_count, b.frame_count
+            if na is not None and nb is not None and na != nb:
+                raise InputError(f"the videos differ in length: {original!r} has {na} frames"
+                                 f"{' in the range' if start or stop else ''}, {path!r} {nb}")
+            if a.size != b.size:
+                raise InputError(f"the videos differ in size: {original!r} is {a.size[0]} x "
+                                 f"{a.size[1]}, {path!r} {b.size[0]} x {b.size[1]}")
         try:
             with reporting(bar):
-                fa, fb, t = iter(a), iter(b), 0
+                its, t = [iter(r) for r in readers], 0
                 while True:
-                    x, y = next(fa, None), next(fb, None)
-                    if x is None or y is None:
-                        if x is not None or y is not None:
+                    frames = [next(it, None) for it in its]
+                    if any(f is None for f in frames):
+                        if any(f is not None for f in frames):
                             raise InputError(f"the videos differ in length: one ends after "
                                              f"{t} frames")
                         break
-                    meter.update(x, y)
+                    meters[0].update(frames[0], frames[1])
+                    if baseline:
+                        if t in meters[0].result_cuts():
+                            meters[1].mark_cut(t)
+                        meters[1].update(frames[0], frames[2], meters[0].last_motion)
                     t += 1
-                    report(t, na or 0, "coherence")
+                    report(t, a.frame_count or 0, "coherence")
         finally:
             bar.close()
-    res = meter.result()
+    finally:
+        for r in readers:
+            r.close()
+    res = meters[0].result()
+    base = meters[1].result() if baseline else None
     if as_json:
-        click.echo(json.dumps({"original": original, "stylized": stylized, **res.as_dict()},
-                              indent=2))
+        out = {"original": original, "stylized": stylized, **res.as_dict()}
+        if base is not None:
+            out["baseline"] = {"path": baseline, **base.as_dict()}
+            out["ratios"] = _ratios(res, base)
+        click.echo(json.dumps(out, indent=2))
         return
-    _print_table(original, stylized, res)
+    _print_table(original, stylized, res, base)
 
 
-def _print_table(original: str, stylized: str, res) -> None:
+def _cuts(text, report_path):
+    if text is not None and report_path is not None:
+        raise click.UsageError("give --cuts or --cuts-from, not both")
+    if report_path is not None:
+        from ..errors import InputError
+
+        try:
+            with open(report_path, encoding="utf-8") as f:
+                return [int(c) for c in json.load(f)["resets"]]
+        except (OSError, ValueError, KeyError, TypeError) as exc:
+            raise InputError(f"cannot read the cuts of render report {report_path!r}: "
+                             f"{exc}") from None
+    if text is None:
+        return None
+    try:
+        return sorted({int(c) for c in text.split(",") if c.strip()})
+    except ValueError:
+        raise click.UsageError(f"--cuts must be frame numbers separated by commas, got "
+                               f"{text!r}") from None
+
+
+_RATIO_FIELDS = ("warping_error", "flicker", "shower_door", "stale_share", "texture_energy")
+
+
+def _ratios(res, base) -> dict:
+    out = {}
+    for f in _RATIO_FIELDS:
+        a, b = getattr(res, f), getattr(base, f)
+        out[f] = None if a is None or not b else a / b
+    return out
+
+
+def _print_table(original: str, stylized: str, res, base=None) -> None:
     from rich.console import Console
     from rich.table import Table
 
     def show(v, fmt):
         return "n/a" if v is None else format(v, fmt)
 
+    ratios = _ratios(res, base) if base is not None else {}
     table = Table(title=f"coherence of {stylized} against {original} ({res.frames} frames)")
-    for col in ("metric", "value", "pixels used", "meaning"):
+    cols = ("metric", "value") + (("x baseline",) if base is not None else ()) + (
+        "pixels used", "meaning")
+    for col in cols:
         table.add_column(col, overflow="fold")
-    table.add_row("warping error", show(res.warping_error, ".6f"), f"{res.valid_fraction:.0%}",
-                  "Lai et al. 2018; 0 = every frame is the last one moved by the flow")
-    table.add_row("flicker", show(res.flicker, ".5f"), f"{res.static_fraction:.0%}",
-                  "mean change where the original is static; 0 = stable")
-    table.add_row("shower door", show(res.shower_door, ".3f"), f"{res.moving_fraction:.0%}",
-                  "0 = marks move with the content, 0.5 = redrawn, 1 = glued to the screen")
-    Console().print(table)
+    rows = [
+        ("warping error", "warping_error", ".6f", f"{res.valid_fraction:.0%}",
+         "Lai et al. 2018; 0 = every frame is the last one moved by the flow"),
+        ("flicker", "flicker", ".5f", f"{res.static_fraction:.0%}",
+         "mean change where the original is static; 0 = stable"),
+        ("shower door", "shower_door", ".3f", f"{res.moving_fraction:.0%}",
+         "0 = marks move with the content, 0.5 = redrawn, 1 = glued to the screen"),
+        ("stale share", "stale_share", ".1%", "100%",
+         "paint far from what the frame shows (low-passed colour); lower is more faithful"),
+        ("texture energy", "texture_energy", ".2e", "100%",
+         "visible mark-making; below the baseline's = washed out"),
+    ]
+    for label, field, fmt, used, meaning in rows:
+        ratio = (show(ratios[field], ".2f"),) if base is not None else ()
+        table.add_row(label, show(getattr(res, field), fmt), *ratio, used, meaning)
+    console = Console()
+    console.print(table)
+    cuts = ", ".join(map(str, res.cuts)) or "none"
+    console.print(f"scene cuts (pairs left out): {cuts}", style="dim", highlight=False)
 
 
-for _opt in [*_range_options(), *parameter_options(_coherence_params())]:
+for _opt in [*_range_options(), *parameter_options(_coherence_params()), *_cut_options()]:
     coherence_command.params.append(_opt)

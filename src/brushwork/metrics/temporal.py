@@ -38,6 +38,17 @@ This compares the texture's motion with the content's through the two motion hyp
 rather than by estimating optical flow on the stylized frames: flow on flat stylized regions
 and on random marks is unreliable, while the residuals need only the trusted content flow.
 
+Scene cuts
+    A pair of frames across a scene cut has no motion between them: its warping error is that
+    of two unrelated pictures (one such pair inflates a 100-frame warping error about ten
+    times).  Pairs whose second frame starts a shot are left out of the three pair measures.
+    The cuts are found on the original frames by the render's own detector
+    (:class:`~brushwork.video.shots.SceneCutDetector`, the same settings give the same cuts),
+    or given (the ``resets`` of a render's report).
+Fidelity
+    Each frame's stale share and texture energy (:mod:`.fidelity`): whether the painting still
+    shows what the frame shows.  Coherence without fidelity is a frozen video.
+
 References
 ----------
 .. [1] Lai, Huang, Wang, Shechtman, Yumer, Yang. "Learning Blind Video Temporal Consistency".
@@ -54,7 +65,7 @@ from dataclasses import asdict, dataclass
 import numpy as np
 
 from ..errors import InputError
-from ..image import REC709, check_image, to_rgb
+from ..image import check_image, to_rgb
 from ..params import Params, param
 from ..video.motion import FlowMethod
 
@@ -79,6 +90,12 @@ class CoherenceParams(Params):
                               ge=0.1, le=100.0, unit="px")
     highpass_sigma: float = param(2.0, "Gaussian sigma of the blur subtracted to keep the fine "
                                   "texture (the marks).", ge=0.5, le=20.0, unit="px")
+    stale_sigma: float = param(4.0, "Gaussian sigma of the low-pass under the stale share (the "
+                               "colour a region is painted in, not its strokes).", ge=0.5,
+                               le=32.0, unit="px")
+    stale_threshold: float = param(0.1, "A pixel is stale when its low-passed colour is this far "
+                                   "from the original's (largest channel difference; 0.1 is "
+                                   "about 25 of 255 levels).", gt=0.0, le=1.0)
 
 
 @dataclass(frozen=True)
@@ -102,7 +119,13 @@ class Coherence:
     valid_fraction : float
         Share of pixels (over all pairs) valid for the warping error.
     per_pair : tuple of float
-        The warping error of each pair.
+        The warping error of each pair used (those within a shot).
+    stale_share : float
+        Share of stale pixels over all frames (:mod:`.fidelity`).
+    texture_energy : float
+        Mean texture energy of the stylized frames (:mod:`.fidelity`).
+    cuts : tuple of int
+        Frames (counted from the first compared) that start a shot: their pairs are left out.
     """
 
     frames: int
@@ -113,23 +136,19 @@ class Coherence:
     moving_fraction: float
     valid_fraction: float
     per_pair: tuple[float, ...]
+    stale_share: float = 0.0
+    texture_energy: float = 0.0
+    cuts: tuple[int, ...] = ()
 
     def as_dict(self) -> dict:
         """Plain values for JSON."""
         d = asdict(self)
-        d["per_pair"] = list(self.per_pair)
+        d["per_pair"], d["cuts"] = list(self.per_pair), list(self.cuts)
         return d
 
 
 def _frame(img, name: str) -> np.ndarray:
     return to_rgb(check_image(img, name=name))
-
-
-def _highpass(img: np.ndarray, sigma: float) -> np.ndarray:
-    import cv2
-
-    y = np.ascontiguousarray(img @ REC709, dtype=np.float32)
-    return y - cv2.GaussianBlur(y, (0, 0), sigma, borderType=cv2.BORDER_REFLECT)
 
 
 class CoherenceMeter:
@@ -139,6 +158,16 @@ class CoherenceMeter:
     ----------
     params, **overrides
         :class:`CoherenceParams`.
+    cuts : iterable of int, optional
+        Frames that start a shot (e.g. a render's ``resets``); found on the original frames by
+        the scene-cut detector (with *cut_params*) when omitted.
+    cut_params : SceneCutParams or mapping, optional
+        Settings of that detector (use the render's).
+
+    Attributes
+    ----------
+    last_motion : Motion or None
+        The motion of the last pair (to give another meter of the same footage).
 
     Examples
     --------
@@ -148,8 +177,17 @@ class CoherenceMeter:
     >>> meter.result().warping_error                                  # doctest: +SKIP
     """
 
-    def __init__(self, params: CoherenceParams | dict | None = None, /, **overrides):
+    def __init__(self, params: CoherenceParams | dict | None = None, /, *, cuts=None,
+                 cut_params=None, **overrides):
+        from ..video.shots import SceneCutDetector
+
         self.params = CoherenceParams.from_call(params, overrides)
+        self._given_cuts = None if cuts is None else {int(c) for c in cuts}
+        self._detector = SceneCutDetector(cut_params) if cuts is None else None
+        self._cuts: list[int] = []
+        self._stale = 0
+        self._texture = 0.0
+        self.last_motion = None
         self._prev = None  # (original, stylized, high-pass) of frame t-1
         self._frames = 0
         self._pairs: list[float] = []
@@ -176,18 +214,30 @@ class CoherenceMeter:
         if o.shape != s.shape:
             raise InputError(f"frame {self._frames}: the original is {o.shape[1]} x {o.shape[0]}, "
                              f"the stylized video {s.shape[1]} x {s.shape[0]}")
+        from .fidelity import highpass, stale_mask, texture_energy
+
         p = self.params
-        hp = _highpass(s, p.highpass_sigma)
+        hp = highpass(s, p.highpass_sigma)
         prev, self._prev = self._prev, (o, s, hp)
-        self._frames += 1
-        if prev is None:
-            return
+        t, self._frames = self._frames, self._frames + 1
+        self._frame_px = o.shape[0] * o.shape[1]
+        self._stale += int(stale_mask(o, s, sigma=p.stale_sigma,
+                                      threshold=p.stale_threshold).sum())
+        self._texture += texture_energy(hp)
+        self.last_motion = None
+        if prev is not None and prev[0].shape != o.shape:
+            raise InputError(f"frame {t} is {o.shape[1]} x {o.shape[0]}, the one before it "
+                             f"{prev[0].shape[1]} x {prev[0].shape[0]}")
+        cut = self._detector.update(o) if self._detector is not None else \
+            t in self._given_cuts and t > 0
+        if cut:
+            self._cuts.append(t)
+        if prev is None or cut:
+            return  # no motion across a cut: the pair measures skip it
         o0, s0, hp0 = prev
-        if o0.shape != o.shape:
-            raise InputError(f"frame {self._frames - 1} is {o.shape[1]} x {o.shape[0]}, the one "
-                             f"before it {o0.shape[1]} x {o0.shape[0]}")
         m = motion if motion is not None else estimate_motion(o0, o, method=p.flow,
                                                                 scale=p.flow_scale)
+        self.last_motion = m
         if m.shape != o.shape[:2]:
             raise InputError(f"motion is {m.shape}, frames are {o.shape[:2]}")
         n = o.shape[0] * o.shape[1]
@@ -228,10 +278,24 @@ class CoherenceMeter:
             self._e_move += float(np.dot(dm, dm))
             self._e_static += float(np.dot(ds, ds))
 
+    def result_cuts(self) -> tuple[int, ...]:
+        """The cuts found (or given) so far."""
+        return tuple(self._cuts)
+
+    def mark_cut(self, frame: int) -> None:
+        """Say that *frame* (the next to be given) starts a shot (when cuts come from
+        another meter of the same footage)."""
+        if self._given_cuts is None:
+            raise ValueError("mark_cut is for a meter made with given cuts")
+        self._given_cuts.add(int(frame))
+
     def result(self) -> Coherence:
         """The metrics so far; needs at least two frames."""
         if self._frames < 2:
             raise InputError(f"coherence needs at least 2 frames, got {self._frames}")
+        if not self._pairs:
+            raise InputError(f"coherence needs two frames of one shot; every one of the "
+                             f"{self._frames} frames starts a shot")
         px = self._pixels
         total = self._e_move + self._e_static
         return Coherence(
@@ -243,12 +307,17 @@ class CoherenceMeter:
             moving_fraction=self._moving / px,
             valid_fraction=self._valid / px,
             per_pair=tuple(self._pairs),
+            stale_share=self._stale / (self._frame_px * self._frames),
+            texture_energy=self._texture / self._frames,
+            cuts=tuple(self._cuts),
         )
 
 
 def coherence(original: Iterable, stylized: Iterable, *, motions: Iterable | None = None,
-              params: CoherenceParams | dict | None = None, **overrides) -> Coherence:
-    """Warping error, flicker and shower-door index of *stylized* against *original*.
+              params: CoherenceParams | dict | None = None, cuts=None, cut_params=None,
+              **overrides) -> Coherence:
+    """Warping error, flicker, shower-door index, stale share and texture energy of *stylized*
+    against *original* (pairs across scene cuts left out).
 
     Parameters
     ----------
@@ -259,13 +328,15 @@ def coherence(original: Iterable, stylized: Iterable, *, motions: Iterable | Non
         0 is ignored, e.g. None).  Estimated where omitted or None.
     params, **overrides
         :class:`CoherenceParams`.
+    cuts, cut_params
+        As for :class:`CoherenceMeter`.
 
     Raises
     ------
     InputError
         The videos differ in frame count or frame size, or have fewer than 2 frames.
     """
-    meter = CoherenceMeter(params, **overrides)
+    meter = CoherenceMeter(params, cuts=cuts, cut_params=cut_params, **overrides)
     moves = iter(motions) if motions is not None else None
     orig, styl = iter(original), iter(stylized)
     t = 0
