@@ -3,9 +3,10 @@
 A technique is declared once::
 
     @register("abstraction", params=AbstractionParams, kind="image",
-              references=[Reference("Winnemöller, Olsen, Gooch", "Real-Time Video Abstraction",
-                                    "SIGGRAPH", 2006)])
+              references=["winnemoller2006", "pham2005"])
     def abstraction(image, params=None, /, **overrides): ...
+
+with its papers cited by their keys in the bibliography (:mod:`brushwork.references`).
 
 Named looks are TOML files in the package data, ``presets/<technique>/<preset>.toml``::
 
@@ -31,8 +32,10 @@ from typing import Any
 
 import numpy as np
 
+from .docstrings import technique_docstring
 from .errors import ParameterError, UnknownTechniqueError, suggest
 from .params import Params
+from .references import Reference, cite_all
 
 __all__ = [
     "Reference",
@@ -50,41 +53,6 @@ KINDS = ("image", "strokes", "video")
 # Subpackages whose public modules declare techniques (imported by discovery).
 _ROOMS = ("filters", "strokes", "regions", "analogies", "video", "motion")
 _REGISTRY: dict[str, "Technique"] = {}
-
-
-@dataclass(frozen=True)
-class Reference:
-    """A paper a technique implements."""
-
-    authors: str
-    title: str
-    venue: str
-    year: int
-
-    def __str__(self) -> str:
-        return f"{self.authors}. \"{self.title}\". {self.venue}, {self.year}."
-
-    @property
-    def short(self) -> str:
-        """``Surname year``, ``A & B year`` or ``A et al. year``."""
-        import re
-
-        names = [n.strip() for n in re.split(r",| and | & ", self.authors) if n.strip()]
-        def surname(name: str) -> str:  # "Lucas J. van Vliet" -> "van Vliet"
-            words = name.split()
-            for i, word in enumerate(words[1:], 1):
-                if word[:1].islower():
-                    return " ".join(words[i:])
-            return words[-1]
-
-        surnames = [surname(n) for n in names] or ["?"]
-        if len(surnames) == 1:
-            who = surnames[0]
-        elif len(surnames) == 2:
-            who = f"{surnames[0]} & {surnames[1]}"
-        else:
-            who = f"{surnames[0]} et al."
-        return f"{who} {self.year}"
 
 
 @dataclass(frozen=True)
@@ -189,16 +157,17 @@ def register(
     *,
     params: type[Params],
     kind: str = "image",
-    references: list[Reference] | tuple[Reference, ...] = (),
+    references: list[str] | tuple[str, ...] = (),
     render: Callable[..., Any] | None = None,
     painting: Callable[..., Any] | None = None,
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """Class the decorated function as technique *name*; returns the function unchanged.
 
-    The function's first docstring line becomes the summary; a numpydoc ``References`` section
-    is appended from *references*, so the citation is written once.  An image technique whose
-    docstring has no ``Parameters`` section gets the shared one (``image``, ``params``, and the
-    ``Returns``), inserted before its Notes.
+    The function's first docstring line becomes the summary.  *references* are keys of the
+    bibliography (:mod:`brushwork.references`); an unknown key is an error here, at
+    registration.  The docstring gets every field of *params* in its numpydoc ``Parameters``
+    section and a ``References`` section (:mod:`brushwork.docstrings`), so that neither is
+    written by hand.
 
     A ``kind="strokes"`` technique returns a :class:`~brushwork.strokes.StrokeSet` and names its
     *render* function, ``render(strokes, params, *, seed, source) -> image`` (``source`` is the
@@ -215,22 +184,20 @@ def register(
         raise ValueError("only a 'strokes' technique takes a painting function")
     if not (isinstance(params, type) and issubclass(params, Params)):
         raise TypeError("params must be a Params subclass")
+    cited = cite_all(references)
 
     def decorate(fn: Callable[..., Any]) -> Callable[..., Any]:
         if name in _REGISTRY and _REGISTRY[name].fn is not fn:
             raise ValueError(f"technique {name!r} is registered twice")
         doc = inspect.getdoc(fn) or ""
         summary = doc.strip().splitlines()[0] if doc.strip() else name
-        if fn.__doc__ and "    Parameters\n    ----------" not in fn.__doc__:
-            fn.__doc__ = _with_parameters(fn.__doc__, params, kind)
-        if references:
-            cites = "\n".join(f"    .. [{i}] {r}" for i, r in enumerate(references, 1))
-            fn.__doc__ = (fn.__doc__ or "").rstrip() + "\n\n    References\n    ----------\n" + cites + "\n"
+        if name not in _REGISTRY:  # a module imported twice must not document itself twice
+            fn.__doc__ = technique_docstring(fn.__doc__, params, kind, cited)
         from .guides import guides_of
 
         stochastic = "seed" in inspect.signature(fn).parameters
         params.__technique__ = name
-        _REGISTRY[name] = Technique(name, fn, params, kind, summary, tuple(references), stochastic,
+        _REGISTRY[name] = Technique(name, fn, params, kind, summary, cited, stochastic,
                                     render, guides_of(fn), painting)
         return fn
 
@@ -247,21 +214,6 @@ def _room_modules():
         for mod in pkgutil.iter_modules(pkg.__path__):
             if not mod.name.startswith("_"):
                 yield f"brushwork.{room}.{mod.name}"
-
-
-def _with_parameters(doc: str, params: type[Params], kind: str) -> str:
-    """*doc* with the numpydoc Parameters and Returns sections every image technique shares
-    (inserted before its Notes), so that they are written once, here."""
-    model = params.__name__
-    block = (f"    Parameters\n    ----------\n    image : numpy.ndarray\n        Contract image, "
-             f"``(H, W)`` or ``(H, W, 3)`` float in [0, 1]; not modified.\n    params : {model}, "
-             f"mapping or None\n        Parameters; keyword *overrides* are applied on top.\n\n"
-             f"    Returns\n    -------\n    numpy.ndarray\n        float32 image of the same "
-             f"shape as *image*, values in [0, 1].\n\n")
-    if kind != "image":
-        return doc
-    at = doc.find("    Notes\n    -----")
-    return doc.rstrip() + "\n\n" + block.rstrip() + "\n" if at < 0 else doc[:at] + block + doc[at:]
 
 
 @functools.cache

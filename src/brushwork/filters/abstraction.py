@@ -21,15 +21,12 @@ from .. import debug
 from ..image import check_image, lab_to_rgb, luma, rgb_to_lab
 from ..params import param
 from ..progress import report
-from ..registry import Reference, register
+from ..registry import register
 from .bilateral import xy_separable_bilateral_lab
 from .isotropic_dog import dog_smooth_threshold
-from .quantize import WINNEMOLLER_2006, QuantizationParams
+from .quantize import QuantizationParams
 
 __all__ = ["AbstractionParams", "abstraction", "abstraction_pipeline"]
-
-PHAM_2005 = Reference("Tuan Q. Pham and Lucas J. van Vliet",
-                      "Separable bilateral filtering for fast video preprocessing", "IEEE ICME", 2005)
 
 
 class AbstractionParams(QuantizationParams):
@@ -65,7 +62,7 @@ class AbstractionParams(QuantizationParams):
 
 
 @register("abstraction", params=AbstractionParams, kind="image",
-          references=[WINNEMOLLER_2006, PHAM_2005])
+          references=["winnemoller2006", "pham2005"])
 def abstraction(image: np.ndarray, params: AbstractionParams | None = None, /, **overrides) -> np.ndarray:
     """Toon / paint abstraction: bilateral smoothing, DoG edges and soft luminance quantization.
 

@@ -34,7 +34,7 @@ from ..fields import edge_tangent_flow, structure_tensor, tensor_eigen
 from ..image import check_image, lab_to_rgb, luma, rgb_to_lab, to_rgb
 from ..params import Params, param
 from ..progress import report
-from ..registry import Reference, register
+from ..registry import register
 from .oriented_bilateral import (bilateral_radius, check_lab, check_run, flow_bilateral_lab,
                                  oriented_bilateral_lab, padded_copy)
 
@@ -42,15 +42,6 @@ __all__ = ["xy_separable_bilateral_lab", "gaussian_spatial_kernel", "range_weigh
            "full_bilateral_lab", "oriented_bilateral_lab", "flow_bilateral_lab",
            "BilateralParams", "bilateral"]
 
-TOMASI_1998 = Reference("Carlo Tomasi and Roberto Manduchi", "Bilateral filtering for gray and color images",
-                        "ICCV", 1998)
-PHAM_2005 = Reference("Tuan Q. Pham and Lucas J. van Vliet",
-                      "Separable bilateral filtering for fast video preprocessing", "IEEE ICME", 2005)
-KYPRIANIDIS_2008 = Reference("Jan Eric Kyprianidis and Jürgen Döllner",
-                             "Image abstraction by structure adaptive filtering",
-                             "EG UK Theory and Practice of Computer Graphics", 2008)
-KANG_2009 = Reference("Henry Kang, Seungyong Lee and Charles K. Chui", "Flow-based image abstraction",
-                      "IEEE Transactions on Visualization and Computer Graphics 15(1)", 2009)
 
 # Size of the range-weight table: squared distances up to (4 sigma_r)^2 in this many steps;
 # the weight beyond is exp(-8) ~ 3e-4 and is set to 0.
@@ -227,7 +218,7 @@ class BilateralParams(Params):
 
 
 @register("bilateral", params=BilateralParams, kind="image",
-          references=[TOMASI_1998, PHAM_2005, KYPRIANIDIS_2008, KANG_2009])
+          references=["tomasi1998", "pham2005", "kyprianidis2008", "kang2009"])
 def bilateral(image: np.ndarray, params: BilateralParams | None = None, /, **overrides) -> np.ndarray:
     """Edge-preserving smoothing in CIE Lab: full, xy-separable, orientation-aligned or flow-based bilateral.
 

@@ -13,14 +13,11 @@ import numpy as np
 from .. import debug
 from ..image import check_image, luma
 from ..params import Params, param
-from ..registry import Reference, register
+from ..registry import register
 from .flow_dog import coherent_lines, etf_tangent
 from .isotropic_dog import as_line_drawing
 
 __all__ = ["CoherentLinesParams", "coherent_lines_technique"]
-
-KANG_2007 = Reference("Henry Kang, Seungyong Lee and Charles K. Chui", "Coherent Line Drawing",
-                      "NPAR", 2007)
 
 
 class CoherentLinesParams(Params):
@@ -44,7 +41,7 @@ class CoherentLinesParams(Params):
     binary: bool = param(True, "Black-and-white output; false keeps the soft values 1 + tanh(H).")
 
 
-@register("coherent-lines", params=CoherentLinesParams, kind="image", references=[KANG_2007])
+@register("coherent-lines", params=CoherentLinesParams, kind="image", references=["kang2007"])
 def coherent_lines_technique(image: np.ndarray, params: CoherentLinesParams | None = None, /,
                              **overrides) -> np.ndarray:
     """Coherent line drawing: black lines on white along the edge tangent flow.

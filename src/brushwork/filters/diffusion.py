@@ -35,27 +35,11 @@ from ..errors import ParameterError
 from ..image import REC709, check_image
 from ..params import Params, param
 from ..progress import report
-from ..registry import Reference, register
+from ..registry import register
 
 __all__ = ["DiffusionParams", "diffusion", "perona_malik", "mean_curvature_flow",
            "constrained_mean_curvature_flow", "shock_filter", "etf_normal"]
 
-PERONA_MALIK_1990 = Reference("Pietro Perona and Jitendra Malik",
-                              "Scale-space and edge detection using anisotropic diffusion",
-                              "IEEE Transactions on Pattern Analysis and Machine Intelligence 12(7)", 1990)
-ALVAREZ_1992 = Reference("Luis Alvarez, Pierre-Louis Lions and Jean-Michel Morel",
-                         "Image selective smoothing and edge detection by nonlinear diffusion. II",
-                         "SIAM Journal on Numerical Analysis 29(3)", 1992)
-OSHER_RUDIN_1990 = Reference("Stanley Osher and Leonid I. Rudin",
-                             "Feature-oriented image enhancement using shock filters",
-                             "SIAM Journal on Numerical Analysis 27(4)", 1990)
-ALVAREZ_MAZORRA_1994 = Reference("Luis Alvarez and Luis Mazorra",
-                                 "Signal and image restoration using shock filters and anisotropic diffusion",
-                                 "SIAM Journal on Numerical Analysis 31(2)", 1994)
-KANG_2007 = Reference("Henry Kang, Seungyong Lee and Charles K. Chui", "Coherent line drawing",
-                      "NPAR", 2007)
-KANG_LEE_2008 = Reference("Henry Kang and Seungyong Lee", "Shape-simplifying image abstraction",
-                          "Computer Graphics Forum 27(7) (Pacific Graphics)", 2008)
 
 EPS = np.float32(1e-6)  # |grad u|^2 (intensity^2 per pixel^2) below which MCF becomes heat flow
 MAX_DT_DIFFUSION = 0.25  # Perona-Malik's lambda <= 1/4; also the MCF/CMCF bound
@@ -289,8 +273,7 @@ class DiffusionParams(Params):
 
 
 @register("diffusion", params=DiffusionParams, kind="image",
-          references=[PERONA_MALIK_1990, ALVAREZ_1992, OSHER_RUDIN_1990, ALVAREZ_MAZORRA_1994, KANG_LEE_2008,
-                      KANG_2007])
+          references=["perona1990", "alvarez1992", "osher1990", "alvarez1994", "kang2008", "kang2007"])
 def diffusion(image: np.ndarray, params: DiffusionParams | None = None, /, **overrides) -> np.ndarray:
     """PDE filters: Perona-Malik diffusion, mean curvature flow, shock filter, constrained MCF.
 

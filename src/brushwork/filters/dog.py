@@ -21,19 +21,11 @@ import numpy as np
 from .. import debug
 from ..image import check_image, rgb_to_lab
 from ..params import Params, param
-from ..registry import Reference, register
+from ..registry import register
 from .flow_dog import etf_tangent, flow_dog, tensor_tangent
 from .isotropic_dog import as_line_drawing, dog_response, soft_threshold
 
 __all__ = ["DogParams", "dog"]
-
-WINNEMOLLER_2006 = Reference("Holger Winnemöller, Sven C. Olsen and Bruce Gooch",
-                             "Real-Time Video Abstraction", "ACM SIGGRAPH", 2006)
-KANG_2007 = Reference("Henry Kang, Seungyong Lee and Charles K. Chui", "Coherent Line Drawing",
-                      "NPAR", 2007)
-KYPRIANIDIS_2008 = Reference("Jan Eric Kyprianidis and Jürgen Döllner",
-                             "Image Abstraction by Structure Adaptive Filtering",
-                             "EG UK Theory and Practice of Computer Graphics", 2008)
 
 
 class DogParams(Params):
@@ -59,7 +51,7 @@ class DogParams(Params):
 
 
 @register("dog", params=DogParams, kind="image",
-          references=[WINNEMOLLER_2006, KANG_2007, KYPRIANIDIS_2008])
+          references=["winnemoller2006", "kang2007", "kyprianidis2008"])
 def dog(image: np.ndarray, params: DogParams | None = None, /, **overrides) -> np.ndarray:
     """Difference-of-Gaussians edges, smoothly thresholded: dark lines on white.
 

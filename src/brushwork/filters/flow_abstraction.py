@@ -16,17 +16,12 @@ from .. import debug
 from ..fields import edge_tangent_flow
 from ..image import check_image
 from ..params import param
-from ..registry import Reference, register
+from ..registry import register
 from .abstraction import AbstractionParams, abstraction_pipeline
 from .flow_dog import flow_dog
 from .oriented_bilateral import flow_bilateral_lab
-from .quantize import WINNEMOLLER_2006
 
 __all__ = ["FlowAbstractionParams", "flow_abstraction"]
-
-KANG_2009 = Reference("Henry Kang, Seungyong Lee and Charles K. Chui",
-                      "Flow-Based Image Abstraction",
-                      "IEEE Transactions on Visualization and Computer Graphics", 2009)
 
 
 class FlowAbstractionParams(AbstractionParams):
@@ -43,7 +38,7 @@ class FlowAbstractionParams(AbstractionParams):
 
 
 @register("flow-abstraction", params=FlowAbstractionParams, kind="image",
-          references=[KANG_2009, WINNEMOLLER_2006])
+          references=["kang2009", "winnemoller2006"])
 def flow_abstraction(image: np.ndarray, params: FlowAbstractionParams | None = None, /,
                      **overrides) -> np.ndarray:
     """Flow-based abstraction: FBL iterations along the ETF, quantization, FDoG line drawing.

@@ -38,26 +38,11 @@ import numpy as np
 from .. import debug
 from ..image import check_image
 from ..params import Params, param
-from ..registry import Reference, register
+from ..registry import register
 
 __all__ = ["KuwaharaParams", "kuwahara", "classic_kuwahara", "weighted_kuwahara",
            "generalized_kuwahara", "anisotropic_kuwahara"]
 
-KUWAHARA_1976 = Reference("M. Kuwahara, K. Hachimura, S. Eiho and M. Kinoshita",
-                          "Processing of RI-angiocardiographic images", "Digital Processing of "
-                          "Biomedical Images, Plenum Press", 1976)
-PAPARI_2007 = Reference("G. Papari, N. Petkov and P. Campisi",
-                        "Artistic edge and corner enhancing smoothing",
-                        "IEEE Transactions on Image Processing 16(10)", 2007)
-KYPRIANIDIS_2009 = Reference("J. E. Kyprianidis, H. Kang and J. Döllner",
-                             "Image and video abstraction by anisotropic Kuwahara filtering",
-                             "Computer Graphics Forum 28(7), Pacific Graphics", 2009)
-KYPRIANIDIS_2010 = Reference("J. E. Kyprianidis, A. Semmo, H. Kang and J. Döllner",
-                             "Anisotropic Kuwahara filtering with polynomial weighting functions",
-                             "EG UK Theory and Practice of Computer Graphics", 2010)
-KYPRIANIDIS_2011 = Reference("J. E. Kyprianidis",
-                             "Image and video abstraction by multi-scale anisotropic Kuwahara "
-                             "filtering", "NPAR", 2011)
 
 Method = Literal["classic", "weighted", "generalized", "anisotropic"]
 Weights = Literal["polynomial", "convolution"]
@@ -176,8 +161,7 @@ def _run(img: np.ndarray, p: KuwaharaParams) -> np.ndarray:
 
 
 @register("kuwahara", params=KuwaharaParams, kind="image",
-          references=[KUWAHARA_1976, PAPARI_2007, KYPRIANIDIS_2009, KYPRIANIDIS_2010,
-                      KYPRIANIDIS_2011])
+          references=["kuwahara1976", "papari2007", "kyprianidis2009", "kyprianidis2010", "kyprianidis2011"])
 def kuwahara(image: np.ndarray, params: KuwaharaParams | None = None, /, **overrides) -> np.ndarray:
     """Kuwahara filtering: flat, edge-preserving patches, up to an oil-paint look along the edges.
 

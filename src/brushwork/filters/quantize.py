@@ -20,13 +20,9 @@ from .. import debug
 from ..errors import ParameterError
 from ..image import check_channel, check_image, lab_to_rgb, luma, rgb_to_lab
 from ..params import Params, param
-from ..registry import Reference, register
+from ..registry import register
 
-__all__ = ["QuantizationParams", "quantize", "quantize_luminance", "luminance_gradient",
-           "WINNEMOLLER_2006"]
-
-WINNEMOLLER_2006 = Reference("Holger Winnemöller, Sven C. Olsen and Bruce Gooch",
-                             "Real-Time Video Abstraction", "ACM SIGGRAPH", 2006)
+__all__ = ["QuantizationParams", "quantize", "quantize_luminance", "luminance_gradient"]
 
 
 class QuantizationParams(Params):
@@ -59,7 +55,7 @@ class QuantizationParams(Params):
                                   gradient_min=self.gradient_min, gradient_max=self.gradient_max)
 
 
-@register("quantize", params=QuantizationParams, kind="image", references=[WINNEMOLLER_2006])
+@register("quantize", params=QuantizationParams, kind="image", references=["winnemoller2006"])
 def quantize(image: np.ndarray, params: QuantizationParams | None = None, /, **overrides) -> np.ndarray:
     """Soft luminance quantization: flat toon bands (sharp) or soft paint shading (smooth).
 

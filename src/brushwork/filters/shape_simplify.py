@@ -28,9 +28,8 @@ from ..image import check_image
 from ..params import Params, param
 from ..progress import report
 from ..registry import register
-from .diffusion import (ALVAREZ_1992, KANG_2007, KANG_LEE_2008, MAX_DT_DIFFUSION, MAX_DT_SHOCK,
-                        OSHER_RUDIN_1990, etf_normal, guide_of, padded, run_curvature, run_shock,
-                        unpadded)
+from .diffusion import (MAX_DT_DIFFUSION, MAX_DT_SHOCK, etf_normal, guide_of, padded, run_curvature,
+                        run_shock, unpadded)
 
 __all__ = ["ShapeSimplifyParams", "shape_simplify"]
 
@@ -58,7 +57,7 @@ class ShapeSimplifyParams(Params):
 
 
 @register("shape-simplify", params=ShapeSimplifyParams, kind="image",
-          references=[KANG_LEE_2008, ALVAREZ_1992, OSHER_RUDIN_1990, KANG_2007])
+          references=["kang2008", "alvarez1992", "osher1990", "kang2007"])
 def shape_simplify(image: np.ndarray, params: ShapeSimplifyParams | None = None, /,
                    **overrides) -> np.ndarray:
     """Shape and colour simplification by (constrained) mean curvature flow and shock filtering.

@@ -16,17 +16,12 @@ from .. import debug
 from ..fields import structure_tensor, tensor_eigen
 from ..image import check_image
 from ..params import param
-from ..registry import Reference, register
+from ..registry import register
 from .abstraction import AbstractionParams, abstraction_pipeline
 from .flow_dog import flow_dog
 from .oriented_bilateral import oriented_bilateral_lab
-from .quantize import WINNEMOLLER_2006
 
 __all__ = ["StructureAdaptiveParams", "structure_adaptive"]
-
-KYPRIANIDIS_2008 = Reference("Jan Eric Kyprianidis and Jürgen Döllner",
-                             "Image Abstraction by Structure Adaptive Filtering",
-                             "EG UK Theory and Practice of Computer Graphics", 2008)
 
 
 class StructureAdaptiveParams(AbstractionParams):
@@ -39,7 +34,7 @@ class StructureAdaptiveParams(AbstractionParams):
 
 
 @register("structure-adaptive", params=StructureAdaptiveParams, kind="image",
-          references=[KYPRIANIDIS_2008, WINNEMOLLER_2006])
+          references=["kyprianidis2008", "winnemoller2006"])
 def structure_adaptive(image: np.ndarray, params: StructureAdaptiveParams | None = None, /,
                        **overrides) -> np.ndarray:
     """Structure adaptive abstraction: OABF iterations, quantization, separable flow-based DoG.

@@ -19,13 +19,9 @@ from ..fields.pyramid import expand_to, pyramid_level
 from ..image import check_image, lab_to_rgb, luma, rgb_to_lab
 from ..params import Params, param
 from ..progress import report
-from ..registry import Reference, register
+from ..registry import register
 
 __all__ = ["StylizedARParams", "stylized_ar"]
-
-FISCHER_2005 = Reference("Jan Fischer, Dirk Bartz and Wolfgang Straßer",
-                         "Stylized Augmented Reality for Improved Immersion", "IEEE Virtual Reality",
-                         2005)
 
 
 class StylizedARParams(Params):
@@ -54,7 +50,7 @@ class StylizedARParams(Params):
         return self
 
 
-@register("stylized-ar", params=StylizedARParams, kind="image", references=[FISCHER_2005])
+@register("stylized-ar", params=StylizedARParams, kind="image", references=["fischer2005"])
 def stylized_ar(image: np.ndarray, params: StylizedARParams | None = None, /, **overrides) -> np.ndarray:
     """Cartoon-like stylization: bilateral filtering on a pyramid level plus dilated Canny edges.
 

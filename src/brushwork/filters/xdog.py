@@ -19,18 +19,11 @@ from .. import debug
 from ..fields.blur import gaussian_blur
 from ..image import check_image, rgb_to_lab
 from ..params import Params, param
-from ..registry import Reference, register
+from ..registry import register
 from .flow_dog import flow_smooth, flow_xdog, tensor_tangent
 from .isotropic_dog import as_line_drawing, hatch_threshold, soft_threshold, xdog_sharpen
 
 __all__ = ["XDogParams", "xdog"]
-
-KYPRIANIDIS_2008 = Reference("Jan Eric Kyprianidis and Jürgen Döllner",
-                             "Image Abstraction by Structure Adaptive Filtering",
-                             "EG UK Theory and Practice of Computer Graphics", 2008)
-WINNEMOLLER_2012 = Reference("Holger Winnemöller, Jan Eric Kyprianidis and Sven C. Olsen",
-                             "XDoG: An eXtended difference-of-Gaussians compendium including advanced "
-                             "image stylization", "Computers & Graphics 36(6)", 2012)
 
 
 class XDogParams(Params):
@@ -68,7 +61,7 @@ class XDogParams(Params):
                          "returning gray.")
 
 
-@register("xdog", params=XDogParams, kind="image", references=[WINNEMOLLER_2012, KYPRIANIDIS_2008])
+@register("xdog", params=XDogParams, kind="image", references=["winnemoller2012", "kyprianidis2008"])
 def xdog(image: np.ndarray, params: XDogParams | None = None, /, **overrides) -> np.ndarray:
     """eXtended difference of Gaussians: sketches, black-and-white thresholding, woodcut, hatching.
 

@@ -40,17 +40,15 @@ from ..fields.orientation import stroke_orientation
 from ..guides import check_mask
 from ..image import check_image, to_rgb
 from ..params import param
-from ..registry import Reference, register
+from ..registry import register
 from ..rng import as_generator
 from .curves import CURVES
 from .litwinowicz import bilinear_colors, blurred_intensity, hole_dabs, nearest_sample, render_painting
 from .model import StrokeSet
 from .render import RenderParams
 
-__all__ = ["HaeberliParams", "haeberli", "paint_by_numbers", "HAEBERLI_1990", "HAGGERTY_1991"]
+__all__ = ["HaeberliParams", "haeberli", "paint_by_numbers"]
 
-HAEBERLI_1990 = Reference("Paul Haeberli", "Paint by numbers: abstract image representations", "SIGGRAPH", 1990)
-HAGGERTY_1991 = Reference("Paul Haggerty", "Almost automatic computer painting", "IEEE CG&A", 1991)
 _POLYLINE = CURVES.index("polyline")
 _KEYS = {"position", "size", "order", "angle"}
 
@@ -259,7 +257,7 @@ def _place(p: HaeberliParams, size_map: np.ndarray, rng) -> tuple[np.ndarray, np
     return (np.clip(np.concatenate(out_x), -0.5, w - 0.5), np.clip(np.concatenate(out_y), -0.5, h - 0.5))
 
 
-@register("haeberli", params=HaeberliParams, kind="strokes", references=[HAEBERLI_1990, HAGGERTY_1991],
+@register("haeberli", params=HaeberliParams, kind="strokes", references=["haeberli1990", "haggerty1991"],
           render=render_painting)
 def haeberli(image: np.ndarray, params: HaeberliParams | None = None, /, *, seed=None, placements=None,
              orientation=None, emphasis=None, **overrides) -> StrokeSet:

@@ -45,7 +45,7 @@ from ..guides import check_mask
 from ..image import check_image, luma, to_rgb
 from ..params import param
 from ..progress import report
-from ..registry import Reference, register
+from ..registry import register
 from ..rng import as_generator
 from .model import StrokeSet
 from .render import RenderParams, rasterize, render_strokes
@@ -54,10 +54,6 @@ __all__ = ["HertzmannParams", "hertzmann", "paint_hertzmann", "Painting", "rende
            "layer_radii", "paint_layers", "Layers", "cell_means", "reference", "gradient_normals",
            "orientation_field", "render_seed", "VANISH", "CANVAS_COLOURS"]
 
-HERTZMANN_1998 = Reference("Aaron Hertzmann", "Painterly rendering with curved brush strokes of multiple sizes",
-                           "SIGGRAPH", 1998)
-PERONA_MALIK_1990 = Reference("Pietro Perona and Jitendra Malik",
-                              "Scale-space and edge detection using anisotropic diffusion", "IEEE PAMI", 1990)
 CANVAS_COLOURS = {"white": (1.0, 1.0, 1.0), "gray": (0.5, 0.5, 0.5), "black": (0.0, 0.0, 0.0)}
 """The bare canvas of each ``canvas`` choice but ``mean`` (paint-over video starts from it too)."""
 _MAX_DIFFUSION_STEPS = 200  # the Perona-Malik prefilter's scale stops growing at sigma = 10 px
@@ -259,7 +255,7 @@ def paint_hertzmann(image: np.ndarray, params: HertzmannParams | None = None, /,
     return Painting(layers.strokes, layers.canvas)
 
 
-@register("hertzmann", params=HertzmannParams, kind="strokes", references=[HERTZMANN_1998, PERONA_MALIK_1990],
+@register("hertzmann", params=HertzmannParams, kind="strokes", references=["hertzmann1998", "perona1990"],
           render=render_painting, painting=paint_hertzmann)
 def hertzmann(image: np.ndarray, params: HertzmannParams | None = None, /, *, seed=None, orientation=None,
               emphasis=None, **overrides) -> StrokeSet:

@@ -44,18 +44,16 @@ from ..fields.orientation import stroke_orientation
 from ..guides import check_mask
 from ..image import check_image, luma, to_rgb
 from ..params import param
-from ..registry import Reference, register
+from ..registry import register
 from ..rng import as_generator
 from .curves import CURVES
 from .model import StrokeSet
 from .render import RenderParams, render_strokes
 
-__all__ = ["LitwinowiczParams", "litwinowicz", "render_painting", "LITWINOWICZ_1997", "StrokeFields",
+__all__ = ["LitwinowiczParams", "litwinowicz", "render_painting", "StrokeFields",
            "stroke_fields", "stroke_directions", "stroke_colors", "grow_strokes", "grow_lengths", "seed_grid",
            "nearest_sample", "bilinear_colors", "blurred_intensity", "hole_dabs"]
 
-LITWINOWICZ_1997 = Reference("Peter Litwinowicz", "Processing images and video for an impressionist effect",
-                             "SIGGRAPH", 1997)
 _STEP = 1.0      # px: the growth samples the edge magnitude every pixel
 _EVERY = 2       # curved strokes: a control point every 2 steps
 _COVER_MARGIN = 0.5  # px: a pixel is (all but) wholly painted within radius - 0.5 of a stroke axis
@@ -155,7 +153,7 @@ def nearest_sample(field: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarra
     return field[iy, ix]
 
 
-@register("litwinowicz", params=LitwinowiczParams, kind="strokes", references=[LITWINOWICZ_1997],
+@register("litwinowicz", params=LitwinowiczParams, kind="strokes", references=["litwinowicz1997"],
           render=render_painting)
 def litwinowicz(image: np.ndarray, params: LitwinowiczParams | None = None, /, *, seed=None,
                 orientation=None, emphasis=None, **overrides) -> StrokeSet:

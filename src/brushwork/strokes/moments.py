@@ -62,21 +62,15 @@ from ..fields.orientation import fill_orientation, guide_field
 from ..guides import check_mask
 from ..image import check_image, rgb_to_lab, to_rgb
 from ..params import param
-from ..registry import Reference, register
+from ..registry import register
 from ..rng import as_generator
 from .curves import CURVES
 from .litwinowicz import hole_dabs, render_painting
 from .model import StrokeSet
 from .render import RenderParams
 
-__all__ = ["MomentsParams", "moments", "window_sides", "TREAVETT_CHEN_1997", "SHIRAISHI_YAMAGUCHI_2000"]
+__all__ = ["MomentsParams", "moments", "window_sides"]
 
-TREAVETT_CHEN_1997 = Reference("S. M. F. Treavett, M. Chen",
-                               "Statistical techniques for the automated synthesis of non-photorealistic images",
-                               "Eurographics UK", 1997)
-SHIRAISHI_YAMAGUCHI_2000 = Reference("Michio Shiraishi, Yasushi Yamaguchi",
-                                     "An algorithm for automatic painterly rendering based on local source "
-                                     "image approximation", "NPAR", 2000)
 _POLYLINE = CURVES.index("polyline")
 _MIN_WIDTH = 2.0  # px: the thinnest brush (thinner strokes would neither read as paint nor cover)
 
@@ -268,7 +262,7 @@ def _moment_field(doubled: np.ndarray, threshold: float):
     return fill_orientation(raw, known)
 
 
-@register("moments", params=MomentsParams, kind="strokes", references=[TREAVETT_CHEN_1997, SHIRAISHI_YAMAGUCHI_2000],
+@register("moments", params=MomentsParams, kind="strokes", references=["treavett1997", "shiraishi2000"],
           render=render_painting)
 def moments(image: np.ndarray, params: MomentsParams | None = None, /, *, seed=None, orientation=None,
             emphasis=None, **overrides) -> StrokeSet:

@@ -53,19 +53,14 @@ from ..fields.orientation import fill_orientation, guide_field
 from ..guides import check_mask
 from ..image import check_image, luma
 from ..params import param
-from ..registry import Reference, register
+from ..registry import register
 from ..rng import as_generator
 from .curves import CURVES
 from .model import StrokeSet
 from .render import RenderParams, render_strokes
 
-__all__ = ["PenInkParams", "pen_and_ink", "render_ink", "layer_coverage", "SALISBURY_1997", "INKS"]
+__all__ = ["PenInkParams", "pen_and_ink", "render_ink", "layer_coverage", "INKS"]
 
-SALISBURY_1997 = Reference("Michael P. Salisbury, Michael T. Wong, John F. Hughes, David H. Salesin",
-                           "Orientable textures for image-based pen-and-ink illustration", "SIGGRAPH", 1997)
-JOBARD_LEFER_1997 = Reference("Bruno Jobard, Wilfrid Lefer",
-                              "Creating evenly-spaced streamlines of arbitrary density",
-                              "Eurographics Workshop on Visualization in Scientific Computing", 1997)
 INKS = {"black": (0.0, 0.0, 0.0), "sepia": (0.27, 0.16, 0.08), "indigo": (0.09, 0.11, 0.27)}
 _MAX_COVER = 0.85   # one direction never covers more than this (line spacing >= 1.18 widths)
 _MAX_SEP = 64.0     # px: lighter tones than width / 64 stay paper white
@@ -247,7 +242,7 @@ def _outlines(p, mag, gx, gy):
     return pts, off
 
 
-@register("pen-and-ink", params=PenInkParams, kind="strokes", references=[SALISBURY_1997, JOBARD_LEFER_1997],
+@register("pen-and-ink", params=PenInkParams, kind="strokes", references=["salisbury1997", "jobard1997"],
           render=render_ink)
 def pen_and_ink(image: np.ndarray, params: PenInkParams | None = None, /, *, seed=None,
                 orientation=None, emphasis=None, **overrides) -> StrokeSet:

@@ -49,17 +49,16 @@ from ..guides import check_mask
 from ..image import check_image, to_rgb
 from ..params import param
 from ..progress import report
-from ..registry import Reference, register
+from ..registry import register
 from ..rng import as_generator
 from .curves import flattening_tolerance
-from .hertzmann import (HERTZMANN_1998, VANISH, HertzmannParams, gradient_normals, hertzmann, layer_radii,
+from .hertzmann import (VANISH, HertzmannParams, gradient_normals, hertzmann, layer_radii,
                         orientation_field, reference, render_seed)
 from .litwinowicz import blurred_intensity, render_painting
 from .model import StrokeSet
 
 __all__ = ["RelaxationParams", "relaxation", "render_painting", "appearance_weights", "painting_energy"]
 
-HERTZMANN_2001 = Reference("Aaron Hertzmann", "Paint by relaxation", "Computer Graphics International", 2001)
 _CHUNK = 256  # relaxation steps per kernel call (time budget and pool checks in between)
 
 
@@ -268,8 +267,7 @@ def _proposals(st, paint, emap, rgb, hp, fields, radii, count, rng):
     return pts, n, rad
 
 
-
-@register("relaxation", params=RelaxationParams, kind="strokes", references=[HERTZMANN_2001, HERTZMANN_1998],
+@register("relaxation", params=RelaxationParams, kind="strokes", references=["hertzmann2001", "hertzmann1998"],
           render=render_painting)
 def relaxation(image: np.ndarray, params: RelaxationParams | None = None, /, *, seed=None, orientation=None,
                emphasis=None, **overrides) -> StrokeSet:

@@ -49,17 +49,15 @@ import math
 import numpy as np
 
 from ..params import param
-from ..registry import Reference
-from ..strokes.litwinowicz import LITWINOWICZ_1997, LitwinowiczParams, grow_lengths, nearest_sample
+from ..references import cite
+from ..strokes.litwinowicz import LitwinowiczParams, grow_lengths, nearest_sample
 from ._carried import CarriedPopulation
 from ._stroke_video import StrokeMotionParams, StrokeVideo
 from .litwinowicz_video import GrownPopulation
 from .temporal import register_temporal
 
-__all__ = ["HaysEssa", "HaysEssaParams", "HaysEssaPopulation", "HAYS_ESSA_2004"]
+__all__ = ["HaysEssa", "HaysEssaParams", "HaysEssaPopulation"]
 
-HAYS_ESSA_2004 = Reference("James Hays and Irfan Essa", "Image and video based painterly animation",
-                           "NPAR", 2004)
 _NEIGHBOURS = 12
 
 
@@ -154,7 +152,7 @@ class HaysEssaPopulation(GrownPopulation):
 
 
 @register_temporal("hays-essa", params=HaysEssaParams, kinds=("strokes",), rank=30,
-                   references=[HAYS_ESSA_2004, LITWINOWICZ_1997])
+                   references=cite("hays2004", "litwinowicz1997"))
 class HaysEssa(StrokeVideo):
     """Strokes carried by the optical flow with temporally smoothed opacity, orientation and
     length (Hays & Essa 2004)."""

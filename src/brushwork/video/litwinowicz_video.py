@@ -38,8 +38,9 @@ from typing import Any
 
 import numpy as np
 
+from ..references import cite
 from ..strokes.curves import CURVES
-from ..strokes.litwinowicz import (LITWINOWICZ_1997, LitwinowiczParams, grow_strokes, seed_grid,
+from ..strokes.litwinowicz import (LitwinowiczParams, grow_strokes, seed_grid,
                                    stroke_colors, stroke_directions, stroke_fields)
 from ..strokes.model import StrokeSet
 from ._carried import CarriedPopulation
@@ -47,7 +48,7 @@ from ._stroke_video import (StrokeMotionParams, StrokeVideo, age_and_fade, fade_
                             fresh_keys, join_columns, take_columns, thin_out, underpainting)
 from .temporal import register_temporal
 
-__all__ = ["LitwinowiczVideo", "LitwinowiczVideoParams", "GrownPopulation", "LITWINOWICZ_1997"]
+__all__ = ["LitwinowiczVideo", "LitwinowiczVideoParams", "GrownPopulation"]
 
 _LAYER_KEYS = 1.0e7  # painting-order keys of layer l lie in [l * 1e7, l * 1e7 + n)
 
@@ -205,7 +206,7 @@ class GrownPopulation:
 
 
 @register_temporal("litwinowicz", params=LitwinowiczVideoParams, kinds=("strokes",), rank=20,
-                   references=[LITWINOWICZ_1997])
+                   references=cite("litwinowicz1997"))
 class LitwinowiczVideo(StrokeVideo):
     """Strokes carried by the optical flow, with death and birth by Delaunay triangulation
     (Litwinowicz 1997)."""

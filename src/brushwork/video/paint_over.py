@@ -67,14 +67,11 @@ from .. import debug
 from ..errors import InputError
 from ..image import check_image, to_rgb
 from ..params import Params, param
-from ..registry import Reference
+from ..references import cite
 from .temporal import frame_seed, register_temporal
 
-__all__ = ["PaintOver", "PaintOverParams", "change_map", "carry_strokes", "hidden_strokes",
-           "HERTZMANN_PERLIN_2000"]
+__all__ = ["PaintOver", "PaintOverParams", "change_map", "carry_strokes", "hidden_strokes"]
 
-HERTZMANN_PERLIN_2000 = Reference("Aaron Hertzmann and Ken Perlin",
-                                  "Painterly rendering for video and interaction", "NPAR", 2000)
 MAX_DIFFERENCE = np.float32(255.0 * math.sqrt(3.0))  # D_V where the motion is not valid
 UNPAINTED = np.float32(1.0e6)                        # D_V where the carried canvas is bare
 
@@ -228,7 +225,7 @@ def _numbered(strokes, first_id: int, first_order: float):
 
 
 @register_temporal("paint-over", params=PaintOverParams, kinds=("strokes",), rank=10,
-                   references=[HERTZMANN_PERLIN_2000])
+                   references=cite("hertzmann2000"))
 class PaintOver:
     """Paint over the previous painting only where the video changes (Hertzmann & Perlin
     2000), strokes carried by the optical flow."""
