@@ -1,11 +1,12 @@
-"""`brushwork run` on videos and `brushwork coherence`, run for real in a subprocess."""
+"""`brushwork run` on videos and `brushwork coherence`, run in-process through the console
+script's entry point (helpers.run_cli); the kill-and-resume test in test_jobs uses a real
+process."""
 
 from __future__ import annotations
 
 import json
 import re
 import subprocess
-import sys
 from pathlib import Path
 
 import cv2
@@ -15,14 +16,11 @@ import brushwork
 from brushwork.cli.main import main
 from brushwork.io.images import write_image
 from brushwork.io.video import VideoReader, VideoWriter
-from helpers import clip
+from helpers import clip, run_cli
 
-BIN = Path(sys.executable).with_name("brushwork")
-
-
-def run(*args: str) -> subprocess.CompletedProcess:
-    exe = [str(BIN)] if BIN.exists() else [sys.executable, "-m", "brushwork.cli"]
-    return subprocess.run([*exe, *map(str, args)], capture_output=True, text=True, timeout=300)
+def run(*args) -> subprocess.CompletedProcess:
+    r = run_cli(*args)
+    return subprocess.CompletedProcess(args, r.code, r.out, r.err)
 
 
 def one_line_error(r, match: str) -> None:
@@ -102,6 +100,33 @@ def test_coherence_prints_a_table_and_json(video, tmp_path):
     assert run("run", "dog", video, part, "--start", "10", "--stop", "20").returncode == 0
     r = run("coherence", video, part, "--start", "10", "--stop", "20", "--json")
     assert r.returncode == 0 and json.loads(r.stdout)["frames"] == 10
+
+
+def test_coherence_against_a_per_frame_baseline_and_across_a_cut(video, tmp_path):
+    joined = tmp_path / "joined.mp4"
+    with VideoWriter(joined, fps=25) as w:
+        for src in ("bigbuckbunny.mp4", "bikes.mp4"):
+            with VideoReader(clip(src), stop=12) as r:
+                for f in r:
+                    w.write(cv2.resize(f, (128, 72), interpolation=cv2.INTER_AREA))
+    per, blend, report = tmp_path / "per.mp4", tmp_path / "blend.mp4", tmp_path / "r.json"
+    assert run("run", "abstraction", joined, per, "--temporal", "per-frame").returncode == 0
+    assert run("run", "abstraction", joined, blend, "--report", report).returncode == 0
+    assert json.loads(report.read_text())["resets"] == [0, 12]
+    r = run("coherence", joined, blend, "--baseline", per)
+    assert r.returncode == 0, r.stderr
+    for text in ("stale share", "texture energy", "x baseline", "scene cuts (pairs left out): 12"):
+        assert text in r.stdout, text
+    d = json.loads(run("coherence", joined, blend, "--baseline", per, "--json").stdout)
+    assert d["cuts"] == [12] and len(d["per_pair"]) == 22  # 11 pairs in each shot
+    assert d["ratios"]["warping_error"] == pytest.approx(
+        d["warping_error"] / d["baseline"]["warping_error"])
+    assert d["ratios"]["warping_error"] < 1  # flow-blend is steadier than per-frame
+    given = json.loads(run("coherence", joined, blend, "--cuts-from", report, "--json").stdout)
+    assert given["per_pair"] == d["per_pair"]
+    nocut = json.loads(run("coherence", joined, blend, "--cuts", "", "--json").stdout)
+    assert nocut["cuts"] == [] and len(nocut["per_pair"]) == 23
+    one_line_error(run("coherence", joined, blend, "--cuts", "a,b"), "frame numbers")
 
 
 def test_coherence_mismatches_are_one_line_errors(video, tmp_path):
