@@ -12,38 +12,35 @@ from brushwork.request import (RenderRequest, RunOptions, SvgParams, VideoReques
                                load_request_config)
 
 
-def test_a_cli_run_a_config_file_and_a_python_call_make_the_same_request(tmp_path):
+def test_a_cli_run_a_config_file_and_a_python_call_make_the_same_request(tmp_path,
+                                                                          monkeypatch):
     """The same render said three ways: options, a config file, keyword arguments."""
-    from brushwork.cli import commands
+    from types import SimpleNamespace
+
+    from brushwork.cli.main import main
 
     seen = []
 
     def capture(request, input, output, *, options=None, progress=None):
         seen.append(request)
-        raise SystemExit(0)
+        return SimpleNamespace(output=output, frames=12, fps=25, resets=[0], seconds=1.0,
+                               temporal=request.video.temporal)
 
     config = tmp_path / "look.toml"
     config.write_text('seed = 4\n[params]\nbins = 6\nedges = false\n'
                       '[video]\ntemporal = "per-frame"\nstop = 12\n[video.cuts]\nthreshold = 0.3\n'
                       '[video.encoder]\ncrf = 20\n')
-    from brushwork.cli.main import main
-
-    monkey = pytest.MonkeyPatch()
-    monkey.setattr("brushwork.runner.run_file", capture)
-    monkey.setattr("brushwork.runner.is_video_input", lambda path: True)
-    try:
-        for argv in (["run", "abstraction:toon", "in.mp4", "out.mp4", "--config", str(config)],
-                     ["run", "abstraction:toon", "in.mp4", "out.mp4", "--bins", "6",
-                      "--no-edges", "--seed", "4", "--temporal", "per-frame", "--stop", "12",
-                      "--cut-threshold", "0.3", "--crf", "20"]):
-            with pytest.raises(SystemExit):
-                main(argv)
-    finally:
-        monkey.undo()
+    monkeypatch.setattr("brushwork.runner.run_file", capture)
+    monkeypatch.setattr("brushwork.runner.is_video_input", lambda path: True)
+    for argv in (["-q", "run", "abstraction:toon", "in.mp4", "out.mp4", "--config", str(config)],
+                 ["-q", "run", "abstraction:toon", "in.mp4", "out.mp4", "--bins", "6",
+                  "--no-edges", "--seed", "4", "--temporal", "per-frame", "--stop", "12",
+                  "--cut-threshold", "0.3", "--crf", "20"]):
+        assert main(argv) == 0
     python = RenderRequest.build("abstraction:toon", {"bins": 6, "edges": False}, seed=4,
                                  video={"temporal": "per-frame", "stop": 12,
                                         "cuts": {"threshold": 0.3}, "encoder": {"crf": 20}})
-    assert len(seen) == 2 and commands is not None
+    assert len(seen) == 2
     assert seen[0].dump() == seen[1].dump() == python.dump()
     assert python.dump()["params"]["bins"] == 6 and python.video.cuts.threshold == 0.3
 

@@ -12,12 +12,7 @@ from pathlib import Path
 
 TESTS = Path(__file__).resolve().parent
 
-RAISES_WITHOUT_MATCH_ALLOWED = frozenset({
-    # Being rewritten by the video/CLI refactor (issue 8); their owner adds the matches.
-    "video/test_driver.py",
-    "video/test_jobs.py",
-    "cli/test_video_cli.py",
-})
+RAISES_WITHOUT_MATCH_ALLOWED: frozenset[str] = frozenset()
 """Test modules (relative to tests/) not yet held to the ``match=`` rule.  Keep this short."""
 
 

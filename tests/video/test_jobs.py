@@ -69,7 +69,7 @@ class Stop(Exception):
 def stop_after(n):
     def progress(done, total, label):
         if done >= n and label != "finding cuts":  # frames, not the plan's pass
-            raise Stop
+            raise Stop(f"stopped by the test after {n} frames")
     return progress
 
 
@@ -112,7 +112,7 @@ def test_interrupted_then_resumed_equals_uninterrupted(clips, tmp_path, temporal
     assert ref.resets == [0, 20]
     out, job = target("out"), tmp_path / "job"
     kw = dict(temporal=temporal, driver={"chunk_frames": 7}, job_dir=job)
-    with pytest.raises(Stop):
+    with pytest.raises(Stop, match="stopped by the test"):
         render_video("abstraction", cut, out, progress=stop_after(25), **kw)
     assert not (out.exists() if output == "mp4" else any(out.parent.iterdir()))
     chunks = finished(job)
@@ -131,7 +131,7 @@ def test_a_changed_parameter_or_input_starts_over(clips, tmp_path, caplog):
     caplog.set_level("INFO", logger="brushwork")
     job = tmp_path / "job"
     kw = dict(driver={"chunk_frames": 5}, job_dir=job, stop=20)
-    with pytest.raises(Stop):
+    with pytest.raises(Stop, match="stopped by the test"):
         render_video("abstraction", src, tmp_path / "o.mp4", progress=stop_after(12), **kw)
     res = render_video("abstraction", src, tmp_path / "o.mp4", params={"bins": 4}, resume=True,
                        **kw)
@@ -142,7 +142,7 @@ def test_a_changed_parameter_or_input_starts_over(clips, tmp_path, caplog):
 
     copy = tmp_path / "copy.mp4"
     copy.write_bytes(src.read_bytes())
-    with pytest.raises(Stop):
+    with pytest.raises(Stop, match="stopped by the test"):
         render_video("abstraction", copy, tmp_path / "o.mp4", progress=stop_after(12), **kw)
     copy.write_bytes(other.read_bytes())  # another video at the same path
     caplog.clear()
@@ -156,7 +156,7 @@ def test_without_resume_a_job_starts_over_and_says_so(clips, tmp_path, caplog):
     src, _ = clips
     caplog.set_level("INFO", logger="brushwork")
     kw = dict(driver={"chunk_frames": 5}, stop=15)
-    with pytest.raises(Stop):
+    with pytest.raises(Stop, match="stopped by the test"):
         render_video("dog", src, tmp_path / "o.mp4", progress=stop_after(11), **kw)
     assert default_job_dir(tmp_path / "o.mp4").exists()
     res = render_video("dog", src, tmp_path / "o.mp4", **kw)
