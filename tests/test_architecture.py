@@ -21,11 +21,7 @@ PACKAGE = "brushwork"
 # (items 1, 2; the muxing moving into io/): they import ``_q``/``_reason`` from io.images (public
 # in io.paths as quote_path, error_reason) and ``_list_frames`` from io.sequences (now
 # list_frames).  Shrink this as they switch; never grow it.
-PRIVATE_NAMES_PENDING = {
-    "brushwork.io.containers",
-    "brushwork.io._audio",
-    "brushwork.io.muxing",
-}
+PRIVATE_NAMES_PENDING: set[str] = set()
 
 
 def _module_name(path: Path) -> str:

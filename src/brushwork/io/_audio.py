@@ -9,7 +9,7 @@ from fractions import Fraction
 
 from ..errors import InputError
 from .containers import check_input, import_av
-from .images import _q, _reason
+from .paths import error_reason, quote_path
 
 __all__ = ["AudioTrack", "AUDIO_COPY_CODECS", "audio_format"]
 
@@ -27,12 +27,12 @@ class AudioTrack:
 
     def __init__(self, path, t0: float, t1: float | None, trim: bool, output):
         av = import_av()
-        self._where = f"cannot copy the audio of {_q(path)}"
+        self._where = f"cannot copy the audio of {quote_path(path)}"
         fmt = audio_format(path)
         try:
             self._in = av.open(os.fspath(path), format=fmt)
         except (av.FFmpegError, OSError, ValueError) as exc:
-            raise InputError(f"{self._where}: {_reason(exc)}") from exc
+            raise InputError(f"{self._where}: {error_reason(exc)}") from exc
         self.stream = None
         if not self._in.streams.audio:
             self._in.close()
@@ -91,7 +91,7 @@ class AudioTrack:
                 self.stream.container.mux(p)
                 self._next = None
         except av.FFmpegError as exc:
-            raise InputError(f"{self._where}: {_reason(exc)}") from exc
+            raise InputError(f"{self._where}: {error_reason(exc)}") from exc
 
     def close(self) -> None:
         with contextlib.suppress(Exception):
@@ -101,7 +101,7 @@ class AudioTrack:
 def audio_format(path) -> str:
     """The demuxer for an audio source: a video container or a plain audio file."""
     try:
-        return check_input(path, f"cannot copy the audio of {_q(path)}")
+        return check_input(path, f"cannot copy the audio of {quote_path(path)}")
     except InputError:
         fmt = _sniff_audio(path)
         if fmt is None:

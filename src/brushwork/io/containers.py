@@ -11,7 +11,8 @@ import os
 import stat
 
 from ..errors import InputError
-from .images import _reason, read_head
+from .images import read_head
+from .paths import error_reason
 
 __all__ = ["sniff_container", "is_video_file", "check_input", "import_av", "CONTAINER_NAMES"]
 
@@ -67,7 +68,7 @@ def check_input(path, where: str) -> str:
     except FileNotFoundError as exc:
         raise InputError(f"{where}: no such file") from exc
     except OSError as exc:
-        raise InputError(f"{where}: {_reason(exc)}") from exc
+        raise InputError(f"{where}: {error_reason(exc)}") from exc
     if stat.S_ISDIR(st.st_mode):
         raise InputError(f"{where}: is a folder, not a video file")
     if not stat.S_ISREG(st.st_mode):

@@ -111,12 +111,12 @@ def _reencode(files, out_path, *, fps, audio, crf, preset) -> None:
 def concat_frames(files: list[tuple[Path, int]], out_path: Path) -> None:
     """Copy the PNG frames of chunk folders into the output folder or pattern, numbered from 0."""
     from .images import read_image
-    from .sequences import ImageSequenceWriter, _list_frames
+    from .sequences import ImageSequenceWriter, list_frames
 
     writer = ImageSequenceWriter(out_path)
     try:
         for folder, _ in files:
-            for p in _list_frames(folder):
+            for p in list_frames(folder):
                 writer.write(read_image(p))
     except BaseException:
         writer.abort()
