@@ -265,20 +265,11 @@ def resolve(spec: str) -> tuple[Technique, str | None]:
 
 
 def load_config(path) -> dict[str, Any]:
-    """Parameter values from a TOML config file (top-level keys or a ``[params]`` table)."""
-    from .errors import InputError
+    """Parameter values from a TOML config file (top-level keys or a ``[params]`` table);
+    the file's other request settings are :func:`brushwork.request.load_request_config`'s."""
+    from .request import load_request_config
 
-    try:
-        with open(path, "rb") as fh:
-            data = tomllib.load(fh)
-    except FileNotFoundError:
-        raise InputError(f"cannot read config '{path}': no such file") from None
-    except (OSError, tomllib.TOMLDecodeError) as exc:
-        raise InputError(f"cannot read config '{path}': {exc}") from None
-    values = data.get("params", data)
-    if not isinstance(values, dict):
-        raise InputError(f"config '{path}': [params] must be a table")
-    return {k: v for k, v in values.items() if k not in ("technique", "summary")}
+    return load_request_config(path)["params"]
 
 
 def stylize(image, spec: str, *, seed=None, **params: Any):
