@@ -64,3 +64,56 @@ def test_readme_python_examples_run(tmp_path, monkeypatch):
         exec(compile(code, "README.md", "exec"), namespace)  # later blocks use earlier names
     assert (tmp_path / "toon.png").exists() and (tmp_path / "toon.json").exists()
     assert (tmp_path / "toon.mp4").exists() and namespace["result"].frames == 8
+
+
+def _shell_lines() -> list[str]:
+    lines, inside = [], False
+    for line in README.splitlines():
+        if not inside and line.strip() == "```sh":
+            inside = True
+        elif inside and line.strip().startswith("```"):
+            inside = False
+        elif inside and line.strip():
+            lines.append(line.strip())
+    return lines
+
+
+README_COMMANDS_NOT_RUN = ("gallery", "clip.mp4")
+"""Shell lines of the README not run here: the gallery renders every look at 384 px (its own
+test renders a few at 80 px) and the video lines need a clip (tests/cli/test_video_cli.py)."""
+
+
+def test_readme_shell_commands_on_a_photo_run_as_written(tmp_path, monkeypatch):
+    """Every `brushwork ...` line of the README's shell blocks that works on the demo photo runs
+    in-process as written (on a small demo photo) and writes the files it names."""
+    import shlex
+    import subprocess
+
+    from skimage import data
+
+    from brushwork.io.images import write_image
+    from helpers import run_cli
+
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "brushwork-demo").mkdir()
+    write_image(tmp_path / "brushwork-demo" / "input.png",
+                data.astronaut()[::8, ::8].astype("float32") / 255)
+    lines = _shell_lines()
+    for line in lines:  # the README writes its config file with the shell; a line above uses it
+        if line.startswith("printf "):
+            subprocess.run(line, shell=True, check=True, cwd=tmp_path)
+    ran = 0
+    for line in lines:
+        words = shlex.split(line, comments=True)
+        if words[:1] != ["brushwork"] or any(w in README_COMMANDS_NOT_RUN for w in words):
+            continue
+        r = run_cli("-q", *words[1:])
+        assert r.code == 0, (line, r.err)
+        named = [words[4]] if words[1] == "run" else []  # run SPEC INPUT OUTPUT
+        named += [words[i + 1] for i, w in enumerate(words[:-1]) if w in ("--out", "--report")]
+        for path in named:
+            assert (tmp_path / path).exists(), (line, path)  # what it says it writes
+        if words[1] in ("list", "show"):
+            assert r.out.strip(), line  # they print their table (or schema)
+        ran += 1
+    assert ran >= 10, ran
