@@ -39,7 +39,7 @@ def _cases_at(size_name: str, size: tuple[int, int], names: tuple[str, ...], met
         for method in methods:
             dt = 0.5 if method == "shock" else 0.25
             ours = (lambda img=img, m=method, dt=dt: brushwork.stylize(
-                img, "diffusion", method=m, iterations=ITERATIONS, time_step=dt, contrast=K))
+                img, "diffusion", method=m, iterations=ITERATIONS, time_step=dt, diffusion_contrast=K))
             peer_name = peer = None
             if method == "perona-malik":
                 u8 = _u8_bgr(img)

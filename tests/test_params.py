@@ -74,3 +74,131 @@ def test_json_schema_carries_symbol_and_bounds():
     assert props["radius"]["symbol"] == "r"
     assert props["radius"]["minimum"] == 1 and props["radius"]["maximum"] == 32
     assert props["sectors"]["enum"] == [4, 8]
+
+
+# --- one meaning per name, one name per symbol (issue 8 item 3) ---------------------------------
+#
+# A parameter name means one thing in every technique that has it: the same type, unit ("kind"
+# of description), symbol and bounds; the passes several techniques run (structure tensor, ETF,
+# DoG edges, flow smoothing, bilateral, pyramid, PDE steps) declare theirs once, in the pass's
+# module, and the techniques take those declarations.  And the paper's symbol names one
+# parameter, except where the papers themselves use one symbol for two things.
+
+import inspect  # noqa: E402  (the meta-tests below need the registry; the tests above do not)
+
+import brushwork  # noqa: E402
+from brushwork.params import ParamInfo  # noqa: E402
+
+# Words each technique defines for itself: its variant and the count of its own main loop.
+LOCAL_NAMES = {
+    "method": "the technique's variant: each family has its own members",
+    "iterations": "the technique's main loop (bilateral rounds, time steps, FDoG passes...)",
+}
+# Symbols two papers use for different things (names -> why).
+SYMBOL_COLLISIONS = {
+    "alpha": ({"alpha", "opacity"}, "Kyprianidis' ellipse eccentricity; Hertzmann's paint opacity"),
+    "k": ({"k", "iterations", "search_radius"},
+          "XDoG's sigma ratio; Kang & Lee's steps per round; Hertzmann 2001's search radius"),
+    "n": ({"iterations", "shininess"}, "the PDE filters' step count; Phong's exponent"),
+    "q": ({"bins", "sharpness"}, "Winnemöller's quantization bins; the Kuwahara sharpness exponent"),
+    "r": ({"constraint", "radius"}, "Kang & Lee's ETF constraint weight; the Kuwahara radius"),
+    "sigma": ({"sigma", "shock_sigma", "canny_sigma"},
+              "XDoG's centre scale; the shock filter's Laplacian scale; Canny's pre-smoothing"),
+    "tau": ({"edge_sensitivity", "line_threshold"},
+            "Winnemöller's DoG sensitivity; Kang's line threshold"),
+}
+
+
+def _all_params() -> dict[str, list[tuple[str, ParamInfo]]]:
+    by_name: dict[str, list[tuple[str, ParamInfo]]] = {}
+    for name, tech in brushwork.techniques().items():
+        for info in tech.params.describe():
+            by_name.setdefault(info.name, []).append((name, info))
+    return by_name
+
+
+def _kind(info: ParamInfo) -> tuple:
+    return (info.type_name, info.unit, info.symbol, info.minimum, info.maximum,
+            info.exclusive_minimum, info.exclusive_maximum, info.choices)
+
+
+def test_a_name_means_one_thing_in_every_technique():
+    bad = []
+    for name, uses in sorted(_all_params().items()):
+        kinds = {_kind(i) for _, i in uses}
+        if len(uses) > 1 and len(kinds) > 1 and name not in LOCAL_NAMES:
+            bad.append(f"{name}: " + "; ".join(f"{t} {i.type_name} {i.unit} {i.symbol} {i.allowed}"
+                                               for t, i in uses))
+    assert not bad, "\n".join(bad)
+
+
+def test_a_symbol_names_one_parameter_unless_the_papers_collide():
+    names: dict[str, set[str]] = {}
+    for name, uses in _all_params().items():
+        for _, info in uses:
+            if info.symbol:
+                names.setdefault(info.symbol, set()).add(name)
+    bad = {s: sorted(n) for s, n in names.items()
+           if len(n) > 1 and not n <= SYMBOL_COLLISIONS.get(s, (set(),))[0]}
+    assert not bad, f"one symbol, several parameter names: {bad}"
+    stale = sorted(s for s in SYMBOL_COLLISIONS if len(names.get(s, ())) < 2)
+    assert not stale, f"remove from SYMBOL_COLLISIONS: {stale}"
+    assert all(len(_all_params()[n]) for n in LOCAL_NAMES)
+
+
+def test_shared_passes_are_declared_once():
+    """A pass's field reads the same everywhere: one declaration, one description."""
+    import importlib
+
+    from brushwork.filters import bilateral, diffusion, flow_dog, isotropic_dog, oriented_bilateral
+
+    # fields/__init__ exports functions named like two of its modules: import the modules
+    etf, pyramid, tensor = (importlib.import_module(f"brushwork.fields.{m}")
+                            for m in ("etf", "pyramid", "structure_tensor"))
+    declared = {"tensor_sigma": tensor.TensorSigma, "etf_radius": etf.EtfRadius,
+                "etf_iterations": etf.EtfIterations, "etf_eta": etf.EtfEta,
+                "levels": pyramid.PyramidLevels, "spatial_sigma": bilateral.SpatialSigma,
+                "range_sigma": bilateral.RangeSigma, "gradient_sigma": oriented_bilateral.GradientSigma,
+                "edge_sigma": isotropic_dog.EdgeSigma, "edge_sensitivity": isotropic_dog.EdgeSensitivity,
+                "edge_sharpness": isotropic_dog.EdgeSharpness, "edge_smoothing": flow_dog.EdgeSmoothing,
+                "line_threshold": flow_dog.LineThreshold, "time_step": diffusion.TimeStep,
+                "diffusion_contrast": diffusion.DiffusionContrast, "shock_sigma": diffusion.ShockSigma,
+                "constraint": diffusion.Constraint}
+    uses = _all_params()
+    for name, alias in declared.items():
+        field = alias.__metadata__[0]
+        assert uses.get(name), f"no technique runs the pass of {name}"
+        for technique, info in uses[name]:
+            assert info.description == field.description, (technique, name)
+            assert info.symbol == (field.json_schema_extra or {}).get("symbol"), (technique, name)
+    assert len(uses["etf_radius"]) == 6  # bilateral, coherent-lines, diffusion, dog, flow-abstraction, shape-simplify
+
+
+# Function forms whose own default differs from their technique's on purpose.
+OWN_DEFAULTS = {
+    ("brushwork.filters.diffusion", "shock_filter", "iterations"): "the shock preset's 10 steps",
+    ("brushwork.filters.diffusion", "shock_filter", "time_step"): "the shock filter's 0.5",
+    ("brushwork.filters.diffusion", "etf_normal", "iterations"): "ETF iterations, not PDE steps",
+    ("brushwork.strokes.haeberli", "paint_by_numbers", "rgb_noise"): "the user's strokes keep the "
+                                                                     "photo's colours unless asked",
+}
+
+
+def test_function_forms_take_their_defaults_from_the_model():
+    drift = []
+    for tech in brushwork.techniques().values():
+        module = inspect.getmodule(tech.fn)
+        fields = tech.params.model_fields
+        for fname, fn in vars(module).items():
+            if not inspect.isfunction(fn) or fn.__module__ != module.__name__ or fname.startswith("_"):
+                continue
+            for pname, p in inspect.signature(fn).parameters.items():
+                if (pname in fields and p.default is not inspect.Parameter.empty and p.default is not None
+                        and p.default != fields[pname].default
+                        and (module.__name__, fname, pname) not in OWN_DEFAULTS):
+                    drift.append(f"{module.__name__}.{fname}({pname}={p.default!r}), "
+                                 f"{tech.params.__name__}.{pname} = {fields[pname].default!r}")
+    assert not drift, "\n".join(drift)
+    from brushwork.filters.kuwahara import KuwaharaParams, classic_kuwahara
+
+    assert inspect.signature(classic_kuwahara).parameters["radius"].default == KuwaharaParams().radius

@@ -4,8 +4,9 @@ declared once: in the technique's Params model and in the bibliography.
 * **Parameters**: every field of the technique's model, with its type, default, allowed
   range or choices, the paper's symbol and its description, appended to the function's own
   Parameters section (``help(brushwork.filters.kuwahara.kuwahara)`` shows ``radius``).  A
-  docstring without one gets the section every technique shares first (``image``, ``params``)
-  and, for image techniques, the shared Returns section, before its Notes.
+  docstring without one gets the section every technique shares first (``image``, ``params``),
+  before its own Returns section or, for an image technique without one, with the shared
+  Returns, before its Notes.
 * **References**: the papers it cites, from :mod:`brushwork.references`.
 
 Functions here take and return the raw ``__doc__`` (indented by four spaces, as written in a
@@ -64,8 +65,12 @@ def _with_fields(doc: str, model: type[Params], kind: str) -> str:
     fields = "".join(parameter_entry(i) for i in model.describe())
     header = f"{_INDENT}Parameters\n{_INDENT}----------\n"
     at = doc.find(header)
-    if at < 0:  # the shared section (and Returns for filters), before the Notes if any
-        block = _shared_parameters(model) + fields + "\n" + (_SHARED_RETURNS + "\n" if kind == "image" else "")
+    if at < 0:  # the shared section, before the Returns (or, with the shared Returns, the Notes)
+        returns = doc.find(f"{_INDENT}Returns\n{_INDENT}-------")
+        block = _shared_parameters(model) + fields + "\n"
+        if returns >= 0:
+            return doc[:returns] + block + doc[returns:]
+        block += _SHARED_RETURNS + "\n" if kind == "image" else ""
         notes = doc.find(f"{_INDENT}Notes\n{_INDENT}-----")
         if notes < 0:
             return doc.rstrip() + "\n\n" + block.rstrip() + "\n"

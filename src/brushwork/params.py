@@ -8,6 +8,21 @@ all derived from that one declaration.
 
 Validation errors are turned into :class:`~brushwork.errors.ParameterError` with one line that
 names the parameter, the bad value and what is allowed.
+
+A pass that several techniques run (the structure tensor, the edge tangent flow, the DoG edges,
+the bilateral filter...) declares its parameters once, in the pass's module, as annotated types::
+
+    EtfRadius = Annotated[int, param(5, "Radius of the edge tangent flow filter, in pixels.",
+                                     symbol="mu", ge=1, le=16, unit="px")]
+
+and every technique model that runs the pass takes the field by the same name from there, flat,
+keeping the declaration's description, bounds and symbol; only the default may be its own::
+
+    class BilateralParams(Params):
+        etf_radius: EtfRadius
+        etf_iterations: EtfIterations = 2
+
+``tests/test_params.py`` checks that a name means one thing everywhere.
 """
 
 from __future__ import annotations
@@ -179,6 +194,14 @@ class Params(BaseModel):
                 choices=choices, optional=optional,
             ))
         return infos
+
+    @classmethod
+    def default_of(cls, name: str) -> Any:
+        """The default of field *name*: function forms of a technique take their defaults from
+        here (``def classic_kuwahara(image, radius=KuwaharaParams.default_of("radius"))``)."""
+        if name not in cls.model_fields:
+            raise ParameterError(cls._unknown(name))
+        return cls.model_fields[name].default
 
     @classmethod
     def info(cls, name: str) -> ParamInfo:

@@ -363,7 +363,7 @@ def test_debug_views(astronaut):
     ("diffusion", {"time_step": 0.3}, "at most 0.25"),
     ("diffusion", {"time_step": 0.6, "method": "shock"}, "time_step"),
     ("diffusion", {"iterations": 0}, "iterations"),
-    ("diffusion", {"contrast": 0.0}, "contrast"),
+    ("diffusion", {"diffusion_contrast": 0.0}, "contrast"),
     ("diffusion", {"conductance": "linear"}, "conductance"),
     ("diffusion", {"constraint": 1.5}, "constraint"),
     ("shape-simplify", {"time_step": 0.3}, "time_step"),

@@ -363,5 +363,5 @@ def test_bad_parameters_and_inputs_are_refused():
     with pytest.raises(ParameterError, match="allowed"):
         brushwork.stylize(img, "xdog", p=-3)
     with pytest.raises(ParameterError, match="allowed"):
-        brushwork.stylize(img, "coherent-lines", tau=2.0)
+        brushwork.stylize(img, "coherent-lines", line_threshold=2.0)
     assert KANG_SCALE == 255.0

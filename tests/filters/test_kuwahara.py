@@ -311,7 +311,7 @@ def test_debug_views():
 @pytest.mark.parametrize("bad, match", [
     ({"radius": 0}, "radius"), ({"radius": 25}, "radius"), ({"radius": 2.5}, "radius"),
     ({"sharpness": 0.5}, "sharpness"), ({"sharpness": 17}, "sharpness"),
-    ({"alpha": 0.0}, "alpha"), ({"tensor_sigma": 0.1}, "tensor_sigma"),
+    ({"alpha": 0.0}, "alpha"), ({"tensor_sigma": 10.5}, "tensor_sigma"),
     ({"method": "mean"}, "method"), ({"weights": "texture"}, "weights"), ({"sectors": 4}, "sectors"),
 ])
 def test_bad_parameters_raise(bad, match):

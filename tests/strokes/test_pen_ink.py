@@ -61,7 +61,7 @@ def test_ink_coverage_reproduces_the_tone_of_each_patch():
 
 def test_single_direction_still_matches_light_and_mid_tones():
     img = _ramp()
-    p = PenInkParams(layers=1, outline=False)
+    p = PenInkParams(directions=1, outline=False)
     s = pen_and_ink(img, p, seed=2)
     assert list(s.meta["layers"]) == ["direction-1"]
     out = render_ink(s, p, seed=2, source=img)

@@ -18,18 +18,27 @@ from __future__ import annotations
 
 import math
 import operator
-from typing import NamedTuple
+from typing import Annotated, NamedTuple
 
 import numpy as np
 
 from ..errors import ParameterError
 from ..image import luma
+from ..params import param
 from .gradients import sobel_gradients
 
 # numba is imported inside the functions (from . import _etf_kernels): `import numba` costs
 # ~0.4 s and the CLI imports this module to build its --help.
 
-__all__ = ["edge_tangent_flow", "ETF", "initial_tangents"]
+__all__ = ["edge_tangent_flow", "ETF", "initial_tangents", "EtfRadius", "EtfIterations", "EtfEta"]
+
+# The ETF pass's parameters, ``etf_radius``, ``etf_iterations`` and ``etf_eta`` in every technique
+# that computes the flow (Kang et al. call the kernel radius mu: the neighbourhood Omega_mu).
+EtfRadius = Annotated[int, param(5, "Radius of the edge tangent flow filter, in pixels.", symbol="mu",
+                                 ge=1, le=16, unit="px")]
+EtfIterations = Annotated[int, param(3, "Iterations of the edge tangent flow filter.", ge=0, le=10)]
+EtfEta = Annotated[float, param(1.0, "Fall-off of the edge tangent flow's magnitude weight.",
+                                symbol="eta", ge=0.0, le=5.0)]
 
 _ZERO_GRADIENT = 1e-6  # |grad| (intensity per pixel) below which the tangent is undefined
 

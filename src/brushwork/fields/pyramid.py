@@ -9,11 +9,19 @@ by bilinear interpolation.
 
 from __future__ import annotations
 
+from typing import Annotated
+
 import numpy as np
 
-__all__ = ["pyramid_level", "expand_to", "MIN_LEVEL_SIZE"]
+from ..params import param
+
+__all__ = ["pyramid_level", "expand_to", "MIN_LEVEL_SIZE", "PyramidLevels"]
 
 MIN_LEVEL_SIZE = 8  # px: a level with a side below this is not reduced further
+
+PyramidLevels = Annotated[int, param(1, "Gaussian pyramid levels below full resolution where the "
+                                     "filter works (each halves the resolution; 0: full).", ge=0, le=4)]
+"""The pyramid pass's parameter, ``levels``."""
 
 
 def pyramid_level(image: np.ndarray, levels: int) -> np.ndarray:

@@ -15,16 +15,24 @@ and the smoothing.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Annotated
 
 import numpy as np
 
 from ..errors import InputError
+from ..params import param
 from .gradients import BORDER, check_sigma, image_gradients
 
 # numba (and cv2) are imported inside the functions: `import numba` costs ~0.4 s and the CLI
 # imports this module to build its --help.
 
-__all__ = ["structure_tensor", "tensor_eigen", "TensorEigen"]
+__all__ = ["structure_tensor", "tensor_eigen", "TensorEigen", "TensorSigma"]
+
+TensorSigma = Annotated[float, param(
+    2.0, "Smoothing of the structure tensor: standard deviation of its Gaussian, in pixels (0: none).",
+    symbol="sigma_c", ge=0.0, le=10.0, unit="px")]
+"""The structure tensor pass's parameter, ``tensor_sigma`` in every technique that smooths one
+(the symbol is the XDoG paper's; Kyprianidis' papers leave it unnamed)."""
 
 
 def structure_tensor(

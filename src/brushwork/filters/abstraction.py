@@ -22,8 +22,8 @@ from ..image import check_image, lab_to_rgb, luma, rgb_to_lab
 from ..params import param
 from ..progress import report
 from ..registry import register
-from .bilateral import xy_separable_bilateral_lab
-from .isotropic_dog import dog_smooth_threshold
+from .bilateral import RangeSigma, SpatialSigma, xy_separable_bilateral_lab
+from .isotropic_dog import EdgeSensitivity, EdgeSharpness, EdgeSigma, dog_smooth_threshold
 from .quantize import QuantizationParams
 
 __all__ = ["AbstractionParams", "abstraction", "abstraction_pipeline"]
@@ -33,24 +33,21 @@ class AbstractionParams(QuantizationParams):
     """Parameters of Winnemöller's video abstraction (defaults: the paper's values).
 
     The quantization fields (bins, sharpness and gradient ranges) come from
-    :class:`~brushwork.filters.quantize.QuantizationParams`, declared once there.
+    :class:`~brushwork.filters.quantize.QuantizationParams`, declared once there; the bilateral
+    pass's and the DoG pass's fields are those declared in :mod:`.bilateral` and
+    :mod:`.isotropic_dog`.
     """
 
-    spatial_sigma: float = param(3.0, "Spatial standard deviation of the bilateral filter, in pixels.",
-                                 symbol="sigma_d", ge=0.5, le=10.0, unit="px")
-    range_sigma: float = param(4.25, "Range standard deviation of the bilateral filter, in CIE Lab units.",
-                               symbol="sigma_r", ge=0.5, le=50.0)
+    spatial_sigma: SpatialSigma
+    range_sigma: RangeSigma
     iterations: int = param(4, "Bilateral iterations in all (abstraction strength).",
                             symbol="n_a", ge=0, le=12)
     edge_iterations: int = param(2, "Bilateral iterations before the edges are extracted (at most n_a).",
                                  symbol="n_e", ge=0, le=12)
     edges: bool = param(True, "Draw DoG edges over the result.")
-    edge_sigma: float = param(1.0, "Scale of the DoG edges (sigma_i = 1.6 sigma_e), in pixels.",
-                              symbol="sigma_e", ge=0.3, le=5.0, unit="px")
-    edge_sensitivity: float = param(0.98, "DoG sensitivity: lower values suppress more weak edges.",
-                                    symbol="tau", ge=0.5, le=1.0)
-    edge_sharpness: float = param(2.0, "Fall-off sharpness of the DoG threshold (per L unit).",
-                                  symbol="phi_e", ge=0.05, le=20.0)
+    edge_sigma: EdgeSigma
+    edge_sensitivity: EdgeSensitivity
+    edge_sharpness: EdgeSharpness
     quantize: bool = param(True, "Quantize luminance into bins.")
 
     @model_validator(mode="after")

@@ -24,24 +24,34 @@ formula; on one channel, where the two agree, the tests compare against it.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 
 from .. import debug
 from ..errors import InputError, ParameterError
 from ..fields import edge_tangent_flow, structure_tensor, tensor_eigen
+from ..fields.etf import EtfIterations, EtfRadius
+from ..fields.structure_tensor import TensorSigma
 from ..image import check_image, lab_to_rgb, luma, rgb_to_lab, to_rgb
 from ..params import Params, param
 from ..progress import report
 from ..registry import register
-from .oriented_bilateral import (bilateral_radius, check_lab, check_run, flow_bilateral_lab,
-                                 oriented_bilateral_lab, padded_copy)
+from .oriented_bilateral import (GradientSigma, bilateral_radius, check_lab, check_run,
+                                 flow_bilateral_lab, oriented_bilateral_lab, padded_copy)
 
 __all__ = ["xy_separable_bilateral_lab", "gaussian_spatial_kernel", "range_weight_table",
            "full_bilateral_lab", "oriented_bilateral_lab", "flow_bilateral_lab",
-           "BilateralParams", "bilateral"]
+           "BilateralParams", "bilateral", "SpatialSigma", "RangeSigma"]
 
+
+# The bilateral pass's parameters, ``spatial_sigma`` and ``range_sigma`` in every technique that
+# runs a member of the family (the pipelines, stylized-ar's OpenCV filter).
+SpatialSigma = Annotated[float, param(3.0, "Spatial standard deviation of the bilateral filter, in pixels "
+                                      "(the kernel reaches 2 sigma_d).", symbol="sigma_d", ge=0.5, le=10.0,
+                                      unit="px")]
+RangeSigma = Annotated[float, param(4.25, "Range standard deviation of the bilateral filter, in CIE Lab "
+                                    "units (Euclidean colour distance).", symbol="sigma_r", ge=0.5, le=50.0)]
 
 # Size of the range-weight table: squared distances up to (4 sigma_r)^2 in this many steps;
 # the weight beyond is exp(-8) ~ 3e-4 and is set to 0.
@@ -200,21 +210,14 @@ class BilateralParams(Params):
     method: Literal["full", "separable", "oriented", "flow"] = param(
         "full", "Kernel: full 2-D disk, xy-separable, orientation-aligned (structure tensor) or "
         "flow-based (edge tangent flow).")
-    spatial_sigma: float = param(3.0, "Spatial standard deviation, in pixels (the kernel reaches 2 sigma_d).",
-                                 symbol="sigma_d", ge=0.5, le=10.0, unit="px")
-    range_sigma: float = param(4.25, "Range standard deviation, in CIE Lab units (Euclidean colour distance).",
-                               symbol="sigma_r", ge=0.5, le=50.0)
+    spatial_sigma: SpatialSigma
+    range_sigma: RangeSigma
     iterations: int = param(1, "Number of times the filter (both passes of a separable one) is applied.",
                             ge=1, le=12)
-    tensor_sigma: float = param(2.0, "Smoothing of the structure tensor for the oriented method, in pixels.",
-                                ge=0.0, le=10.0, unit="px")
-    gradient_sigma: float = param(1.0, "Spatial standard deviation of the flow method's pass across the "
-                                  "flow, in pixels (narrow keeps thin lines).",
-                                  symbol="sigma_g", ge=0.5, le=10.0, unit="px")
-    flow_radius: int = param(5, "Kernel radius of the edge tangent flow for the flow method, in pixels.",
-                             ge=2, le=16, unit="px")
-    flow_iterations: int = param(3, "Smoothing iterations of the edge tangent flow for the flow method.",
-                                 ge=0, le=10)
+    tensor_sigma: TensorSigma  # the oriented method's orientation
+    gradient_sigma: GradientSigma  # the flow method's pass across the flow
+    etf_radius: EtfRadius  # the flow method's edge tangent flow
+    etf_iterations: EtfIterations
 
 
 @register("bilateral", params=BilateralParams, kind="image",
@@ -253,7 +256,7 @@ def bilateral(image: np.ndarray, params: BilateralParams | None = None, /, **ove
         debug.view("anisotropy", eig.anisotropy, "unit")
         out = oriented_bilateral_lab(lab, eig.tangent, **kw)
     else:
-        etf = edge_tangent_flow(rgb, radius=p.flow_radius, iterations=p.flow_iterations)
+        etf = edge_tangent_flow(rgb, radius=p.etf_radius, iterations=p.etf_iterations)
         debug.view("edge-tangent-flow", etf.tangent, "flow")
         debug.view("gradient-magnitude", etf.magnitude, "unit")
         out = flow_bilateral_lab(lab, etf.tangent, sigma_g=p.gradient_sigma, **kw)

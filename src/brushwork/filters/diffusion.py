@@ -25,20 +25,22 @@ The Kang & Lee abstraction loop that alternates CMCF and shock steps is techniqu
 
 from __future__ import annotations
 
-from typing import Literal, Self
+from typing import Annotated, Literal, Self
 
 import numpy as np
 from pydantic import model_validator
 
 from .. import debug
 from ..errors import ParameterError
+from ..fields.etf import EtfIterations, EtfRadius
 from ..image import REC709, check_image
 from ..params import Params, param
 from ..progress import report
 from ..registry import register
 
 __all__ = ["DiffusionParams", "diffusion", "perona_malik", "mean_curvature_flow",
-           "constrained_mean_curvature_flow", "shock_filter", "etf_normal"]
+           "constrained_mean_curvature_flow", "shock_filter", "etf_normal", "TimeStep",
+           "DiffusionContrast", "ShockSigma", "Constraint"]
 
 
 EPS = np.float32(1e-6)  # |grad u|^2 (intensity^2 per pixel^2) below which MCF becomes heat flow
@@ -48,6 +50,20 @@ _TABLE_SIZE = 16384
 _TABLE_REACH = 6.0  # exp(-(|d|/K)^2) is tabulated up to |d| = 6 K, then 0 (exp(-36) ~ 2e-16)
 
 Method = Literal["perona-malik", "mean-curvature", "shock", "constrained-mean-curvature"]
+
+# The PDE passes' parameters, declared once for ``diffusion``, ``shape-simplify`` and Hertzmann's
+# Perona-Malik prefilter.  A technique whose flows allow less than the declared time step (all
+# but the shock filter: 0.25) checks it in a model validator.
+TimeStep = Annotated[float, param(0.25, "Time step of the explicit scheme (at most 0.25 for diffusion "
+                                  "and curvature flow, 0.5 for the shock filter).", symbol="dt",
+                                  gt=0.0, le=MAX_DT_SHOCK)]
+DiffusionContrast = Annotated[float, param(0.05, "Perona-Malik edge threshold: colour differences (RMS over "
+                                           "channels, intensity per pixel) well above K stop the "
+                                           "diffusion.", symbol="K", ge=0.001, le=1.0)]
+ShockSigma = Annotated[float, param(1.0, "Scale of the Gaussian before the shock filter's Laplacian, in "
+                                    "pixels.", symbol="sigma", ge=0.3, le=10.0, unit="px")]
+Constraint = Annotated[float, param(1.0, "Weight of the ETF constraint of the constrained mean curvature "
+                                    "flow (0 makes it plain MCF).", symbol="r", ge=0.0, le=1.0)]
 
 
 # ----------------------------------------------------------------------------- plumbing
@@ -215,15 +231,15 @@ def mean_curvature_flow(image, *, iterations: int = 20, time_step: float = 0.25)
 
 
 def constrained_mean_curvature_flow(image, *, iterations: int = 20, time_step: float = 0.25,
-                                    constraint: float = 1.0, normal=None, flow_radius: int = 5,
-                                    flow_iterations: int = 2) -> np.ndarray:
+                                    constraint: float = 1.0, normal=None, etf_radius: int = 5,
+                                    etf_iterations: int = 2) -> np.ndarray:
     """Kang & Lee's constrained MCF; the ETF normal is computed from *image* unless given."""
     img = check_image(image)
     n, dt = _check_steps(iterations, time_step, MAX_DT_DIFFUSION)
     if not 0.0 <= constraint <= 1.0:
         raise ParameterError(f"constraint must be in [0, 1], got {constraint!r}")
     if normal is None:
-        normal = etf_normal(img, radius=flow_radius, iterations=flow_iterations)
+        normal = etf_normal(img, radius=etf_radius, iterations=etf_iterations)
     buf = run_curvature(padded(img), n, dt, normal, float(constraint),
                         _ticker("constrained mean curvature flow", n))
     return unpadded(buf, img.ndim == 2)
@@ -246,27 +262,20 @@ class DiffusionParams(Params):
 
     method: Method = param("perona-malik", "Which evolution to run.")
     iterations: int = param(20, "Number of explicit time steps.", symbol="n", ge=1, le=2000)
-    time_step: float = param(0.25, "Time step per iteration (at most 0.25, or 0.5 for the shock filter).",
-                             symbol="lambda", gt=0.0, le=MAX_DT_SHOCK)
-    contrast: float = param(0.05, "Perona-Malik edge threshold: colour differences (RMS over channels, "
-                            "intensity per pixel) well above K stop the diffusion.",
-                            symbol="K", ge=0.001, le=1.0)
+    time_step: TimeStep
+    diffusion_contrast: DiffusionContrast  # Perona-Malik
     conductance: Literal["exponential", "rational"] = param(
         "exponential", "Perona-Malik conductance: exp(-(|grad I|/K)^2) or 1/(1 + (|grad I|/K)^2).",
         symbol="g")
-    sigma: float = param(1.0, "Shock filter: scale of the Gaussian before the Laplacian, in pixels.",
-                         symbol="sigma", ge=0.3, le=10.0, unit="px")
-    constraint: float = param(1.0, "Constrained MCF: weight of the ETF constraint (0 is plain MCF).",
-                              symbol="r", ge=0.0, le=1.0)
-    flow_radius: int = param(5, "Constrained MCF: radius of the edge tangent flow filter, in pixels.",
-                             ge=1, le=16, unit="px")
-    flow_iterations: int = param(2, "Constrained MCF: iterations of the edge tangent flow filter.",
-                                 ge=0, le=10)
+    shock_sigma: ShockSigma
+    constraint: Constraint  # constrained MCF
+    etf_radius: EtfRadius
+    etf_iterations: EtfIterations = 2
 
     @model_validator(mode="after")
     def _stable(self) -> Self:
         if self.method != "shock" and self.time_step > MAX_DT_DIFFUSION:
-            raise ValueError(f"time_step (lambda = {self.time_step:g}) must be at most {MAX_DT_DIFFUSION:g} "
+            raise ValueError(f"time_step (dt = {self.time_step:g}) must be at most {MAX_DT_DIFFUSION:g} "
                              f"for {self.method} (explicit scheme stability); only shock allows up to "
                              f"{MAX_DT_SHOCK:g}")
         return self
@@ -322,14 +331,14 @@ def diffusion(image: np.ndarray, params: DiffusionParams | None = None, /, **ove
     if p.method == "perona-malik":
         if debug.enabled():  # conductance towards the right-hand neighbour, before the first step
             d = np.diff(buf[:, 1:-1, 1:], axis=2)
-            q = np.mean(d * d, axis=0) / p.contrast ** 2
+            q = np.mean(d * d, axis=0) / p.diffusion_contrast ** 2
             debug.view("conductance", np.exp(-q) if p.conductance == "exponential" else 1 / (1 + q), "unit")
-        buf = run_perona_malik(buf, p.iterations, dt, p.contrast, p.conductance, tick)
+        buf = run_perona_malik(buf, p.iterations, dt, p.diffusion_contrast, p.conductance, tick)
     elif p.method == "mean-curvature":
         buf = run_curvature(buf, p.iterations, dt, None, 0.0, tick)
     elif p.method == "constrained-mean-curvature":
-        normal = etf_normal(img, radius=p.flow_radius, iterations=p.flow_iterations)
+        normal = etf_normal(img, radius=p.etf_radius, iterations=p.etf_iterations)
         buf = run_curvature(buf, p.iterations, dt, normal, p.constraint, tick)
     else:
-        buf = run_shock(buf, p.iterations, dt, p.sigma, tick)
+        buf = run_shock(buf, p.iterations, dt, p.shock_sigma, tick)
     return unpadded(buf, img.ndim == 2)

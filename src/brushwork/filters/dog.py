@@ -20,10 +20,13 @@ import numpy as np
 
 from .. import debug
 from ..image import check_image, rgb_to_lab
+from ..fields.etf import EtfIterations, EtfRadius
+from ..fields.structure_tensor import TensorSigma
 from ..params import Params, param
 from ..registry import register
-from .flow_dog import etf_tangent, flow_dog, tensor_tangent
-from .isotropic_dog import as_line_drawing, dog_response, soft_threshold
+from .flow_dog import EdgeSmoothing, etf_tangent, flow_dog, tensor_tangent
+from .isotropic_dog import (EdgeSensitivity, EdgeSharpness, EdgeSigma, as_line_drawing, dog_response,
+                            soft_threshold)
 
 __all__ = ["DogParams", "dog"]
 
@@ -34,33 +37,19 @@ class DogParams(Params):
     method: Literal["isotropic", "flow", "separable-flow"] = param(
         "isotropic", "Isotropic 2-D DoG, flow-based DoG on the edge tangent flow, or the separable "
         "flow-based DoG on the smoothed structure tensor.")
-    sigma_e: float = param(1.0, "Scale of the DoG (surround 1.6 sigma_e), in pixels.",
-                           symbol="sigma_e", ge=0.3, le=5.0, unit="px")
-    tau: float = param(0.99, "Sensitivity: weight of the surround Gaussian; lower suppresses more "
-                       "weak edges.", symbol="tau", ge=0.5, le=1.0)
-    phi_e: float = param(2.0, "Sharpness of the threshold's fall-off, per L unit.",
-                         symbol="phi_e", ge=0.05, le=20.0)
-    sigma_m: float = param(3.0, "Scale of the smoothing along the flow (flow methods), in pixels.",
-                           symbol="sigma_m", ge=0.5, le=10.0, unit="px")
-    etf_radius: int = param(5, "Radius of the edge tangent flow filter (method flow), in pixels.",
-                            symbol="r", ge=2, le=16, unit="px")
-    etf_iterations: int = param(3, "Iterations of the edge tangent flow filter (method flow).",
-                                ge=0, le=10)
-    tensor_sigma: float = param(2.0, "Smoothing of the structure tensor (method separable-flow), "
-                                "in pixels.", symbol="sigma_c", ge=0.5, le=10.0, unit="px")
+    edge_sigma: EdgeSigma
+    edge_sensitivity: EdgeSensitivity = 0.99
+    edge_sharpness: EdgeSharpness
+    edge_smoothing: EdgeSmoothing  # the flow methods
+    etf_radius: EtfRadius  # method flow
+    etf_iterations: EtfIterations
+    tensor_sigma: TensorSigma  # method separable-flow
 
 
 @register("dog", params=DogParams, kind="image",
           references=["winnemoller2006", "kang2007", "kyprianidis2008"])
 def dog(image: np.ndarray, params: DogParams | None = None, /, **overrides) -> np.ndarray:
     """Difference-of-Gaussians edges, smoothly thresholded: dark lines on white.
-
-    Parameters
-    ----------
-    image : numpy.ndarray
-        Contract image, ``(H, W)`` or ``(H, W, 3)`` float in [0, 1]; not modified.
-    params : DogParams, mapping or None
-        Parameters; keyword *overrides* are applied on top.
 
     Returns
     -------
@@ -70,23 +59,25 @@ def dog(image: np.ndarray, params: DogParams | None = None, /, **overrides) -> n
 
     Notes
     -----
-    Edges are taken from CIE L in [0, 100] (the scale of *phi_e*).  The threshold is
-    Winnemöller's ``1`` where ``D > 0``, else ``1 + tanh(phi_e D)`` for every method, so the
-    methods differ only in the filter: the isotropic ``G_sigma_e - tau G_{1.6 sigma_e}``, or
-    the 1-D DoG across the flow followed by a Gaussian of *sigma_m* along its stream lines,
-    with the flow from Kang's ETF (``flow``) or from the structure tensor (``separable-flow``).
+    Edges are taken from CIE L in [0, 100] (the scale of ``edge_sharpness``, ``phi_e``).  The
+    threshold is Winnemöller's ``1`` where ``D > 0``, else ``1 + tanh(phi_e D)`` for every
+    method, so the methods differ only in the filter: the isotropic
+    ``G_sigma_e - tau G_{1.6 sigma_e}``, or the 1-D DoG across the flow followed by a Gaussian
+    of ``edge_smoothing`` (``sigma_m``) along its stream lines, with the flow from Kang's ETF
+    (``flow``) or from the structure tensor (``separable-flow``).
     Kang's own binary threshold is technique ``coherent-lines``.
     """
     p = DogParams.from_call(params, overrides)
     img = check_image(image)
     L = rgb_to_lab(img, planar=True)[0]
     if p.method == "isotropic":
-        response = dog_response(L, sigma_e=p.sigma_e, tau=p.tau)
+        response = dog_response(L, sigma_e=p.edge_sigma, tau=p.edge_sensitivity)
         debug.view("dog-response", response, "signed")
-        edges = soft_threshold(response, epsilon=0.0, phi=p.phi_e)
+        edges = soft_threshold(response, epsilon=0.0, phi=p.edge_sharpness)
     else:  # flow_dog offers its passes as the views fdog-across and fdog-response
         tangent = (etf_tangent(img, p.etf_radius, p.etf_iterations) if p.method == "flow"
                    else tensor_tangent(img, p.tensor_sigma))
-        edges = flow_dog(L, tangent, sigma_e=p.sigma_e, sigma_m=p.sigma_m, tau=p.tau, phi_e=p.phi_e)
+        edges = flow_dog(L, tangent, sigma_e=p.edge_sigma, sigma_m=p.edge_smoothing,
+                         tau=p.edge_sensitivity, phi_e=p.edge_sharpness)
     debug.view("dog-edges", edges, "unit")
     return as_line_drawing(edges, img)

@@ -14,12 +14,12 @@ import numpy as np
 
 from .. import debug
 from ..fields import edge_tangent_flow
+from ..fields.etf import EtfIterations, EtfRadius
 from ..image import check_image
-from ..params import param
 from ..registry import register
 from .abstraction import AbstractionParams, abstraction_pipeline
-from .flow_dog import flow_dog
-from .oriented_bilateral import flow_bilateral_lab
+from .flow_dog import EdgeSmoothing, flow_dog
+from .oriented_bilateral import GradientSigma, flow_bilateral_lab
 
 __all__ = ["FlowAbstractionParams", "flow_abstraction"]
 
@@ -27,14 +27,10 @@ __all__ = ["FlowAbstractionParams", "flow_abstraction"]
 class FlowAbstractionParams(AbstractionParams):
     """Parameters of Kang, Lee & Chui's flow-based abstraction."""
 
-    flow_radius: int = param(5, "Kernel radius of the edge tangent flow smoothing, in pixels.",
-                             symbol="mu", ge=1, le=16, unit="px")
-    flow_iterations: int = param(3, "Iterations of the edge tangent flow smoothing.", ge=0, le=10)
-    gradient_sigma: float = param(1.0, "Spatial standard deviation of the FBL pass across the flow, "
-                                  "in pixels (Kang et al. keep it narrower than along it).",
-                                  symbol="sigma_g", ge=0.3, le=10.0, unit="px")
-    edge_smoothing: float = param(3.0, "Length scale of the edge smoothing along the flow, in pixels.",
-                                  symbol="sigma_m", ge=0.5, le=10.0, unit="px")
+    etf_radius: EtfRadius
+    etf_iterations: EtfIterations
+    gradient_sigma: GradientSigma
+    edge_smoothing: EdgeSmoothing
 
 
 @register("flow-abstraction", params=FlowAbstractionParams, kind="image",
@@ -52,7 +48,7 @@ def flow_abstraction(image: np.ndarray, params: FlowAbstractionParams | None = N
     """
     p = FlowAbstractionParams.from_call(params, overrides)
     img = check_image(image)
-    tangent = edge_tangent_flow(img, radius=p.flow_radius, iterations=p.flow_iterations).tangent
+    tangent = edge_tangent_flow(img, radius=p.etf_radius, iterations=p.etf_iterations).tangent
     debug.view("edge-tangent-flow", tangent, "flow")
 
     def smooth(lab, iterations, on_iteration):

@@ -24,6 +24,7 @@ stop at the border (their weights are renormalised).
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 import numpy as np
 
@@ -31,15 +32,25 @@ from .. import debug
 from ..errors import InputError, ParameterError
 from ..fields import edge_tangent_flow, structure_tensor, tensor_eigen
 from ..image import check_channel
+from ..params import param
 from ..progress import report
 from .isotropic_dog import SIGMA_RATIO, finite_number, positive_number, sigma_ratio, soft_threshold
 
 __all__ = ["gradient_dog", "flow_smooth", "flow_dog", "flow_xdog", "kang_threshold",
-           "coherent_lines", "dog_profile", "etf_tangent", "tensor_tangent", "KANG_SCALE"]
+           "coherent_lines", "dog_profile", "etf_tangent", "tensor_tangent", "KANG_SCALE",
+           "EdgeSmoothing", "LineThreshold"]
 
 _DOG_PRECISION = 3.0   # the profile reaches 3 surround sigmas (xdog-demo's precision_e)
 _FLOW_PRECISION = 2.0  # stream lines reach 2 sigma_m each way (flowabs, xdog-demo)
 KANG_SCALE = 255.0     # coherent_lines works on gray levels 0..255 like Kang's implementation
+
+# The flow-based DoG pass's parameter, ``edge_smoothing`` in dog, xdog, coherent-lines and the
+# flow pipelines; and Kang's binary threshold, ``line_threshold`` (coherent-lines).
+EdgeSmoothing = Annotated[float, param(3.0, "Scale of the smoothing of the edges along the flow: the "
+                                       "length over which edge evidence is collected, in pixels.",
+                                       symbol="sigma_m", ge=0.5, le=20.0, unit="px")]
+LineThreshold = Annotated[float, param(0.5, "Kang's line threshold on 1 + tanh(H): higher draws more and "
+                                       "thicker lines.", symbol="tau", ge=0.0, le=1.0)]
 
 
 def tensor_tangent(image: np.ndarray, sigma: float) -> np.ndarray:

@@ -26,6 +26,7 @@ three line-drawing techniques.
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 import numpy as np
 
@@ -33,12 +34,25 @@ from .. import debug
 from ..errors import ParameterError
 from ..fields.blur import gaussian_blur
 from ..image import check_channel
+from ..params import param
 
 __all__ = ["dog_smooth_threshold", "dog_response", "xdog_sharpen", "soft_threshold",
            "isotropic_xdog", "hatch_threshold", "as_line_drawing", "positive_number",
-           "finite_number", "sigma_ratio", "SIGMA_RATIO"]
+           "finite_number", "sigma_ratio", "SIGMA_RATIO", "EdgeSigma", "EdgeSensitivity",
+           "EdgeSharpness"]
 
 SIGMA_RATIO = 1.6  # sigma_i = 1.6 sigma_e, the tutorial's "good engineering solution" (Marr-Hildreth)
+
+# The DoG edge pass's parameters, ``edge_sigma``, ``edge_sensitivity`` and ``edge_sharpness`` in
+# every technique that draws DoG edges: dog, coherent-lines (Kang's sigma_c and rho) and the three
+# abstraction pipelines.  Winnemöller's symbols.
+EdgeSigma = Annotated[float, param(1.0, "Scale of the DoG edges (surround 1.6 sigma_e), in pixels.",
+                                   symbol="sigma_e", ge=0.3, le=5.0, unit="px")]
+EdgeSensitivity = Annotated[float, param(0.98, "DoG sensitivity: weight of the surround Gaussian; lower "
+                                         "values suppress more weak edges.", symbol="tau",
+                                         ge=0.5, le=1.0)]
+EdgeSharpness = Annotated[float, param(2.0, "Fall-off sharpness of the DoG threshold (per L unit).",
+                                       symbol="phi_e", ge=0.05, le=20.0)]
 
 
 def dog_smooth_threshold(channel: np.ndarray, *, sigma_e: float, tau: float, phi_e: float) -> np.ndarray:

@@ -36,6 +36,7 @@ from typing import Literal
 import numpy as np
 
 from .. import debug
+from ..fields.structure_tensor import TensorSigma
 from ..image import check_image
 from ..params import Params, param
 from ..registry import register
@@ -68,8 +69,7 @@ class KuwaharaParams(Params):
     weights: Weights = param("polynomial", "Sector weighting functions of generalized and "
                              "anisotropic: polynomial (fast, Kyprianidis 2010) or convolution "
                              "(sampled (chi * G_sigma_s) . G_sigma_r, Papari 2007).")
-    tensor_sigma: float = param(2.0, "Standard deviation of the Gaussian that smooths the "
-                                "structure tensor (anisotropic only).", ge=0.5, le=8.0, unit="px")
+    tensor_sigma: TensorSigma  # anisotropic only
 
 
 def _sharpness_args(q: float) -> tuple[int, np.float32]:
@@ -197,31 +197,38 @@ def _call(method: str, image, **values) -> np.ndarray:
     return _run(check_image(image), p)
 
 
-def classic_kuwahara(image: np.ndarray, radius: int = 5) -> np.ndarray:
+def _default(name: str):
+    return KuwaharaParams.default_of(name)
+
+
+# The function forms take their defaults from KuwaharaParams (a technique's one declaration).
+def classic_kuwahara(image: np.ndarray, radius: int = _default("radius")) -> np.ndarray:
     """Classic Kuwahara filter: mean of the least-variance (r+1) x (r+1) square.
 
-    The function forms take the parameters of :class:`KuwaharaParams` as keywords and raise
-    :class:`~brushwork.errors.ParameterError` for a value out of range (here a radius outside
-    [1, 24]); see :func:`kuwahara`.
+    The function forms take the parameters of :class:`KuwaharaParams` as keywords, with its
+    defaults, and raise :class:`~brushwork.errors.ParameterError` for a value out of range
+    (here a radius outside [1, 24]); see :func:`kuwahara`.
     """
     return _call("classic", image, radius=radius)
 
 
-def weighted_kuwahara(image: np.ndarray, radius: int = 5, sharpness: float = 8.0) -> np.ndarray:
+def weighted_kuwahara(image: np.ndarray, radius: int = _default("radius"),
+                      sharpness: float = _default("sharpness")) -> np.ndarray:
     """Four Gaussian-weighted squares combined by ``sum s_i^-q m_i / sum s_i^-q``."""
     return _call("weighted", image, radius=radius, sharpness=sharpness)
 
 
-def generalized_kuwahara(image: np.ndarray, radius: int = 6, sharpness: float = 8.0,
-                         weights: str = "polynomial") -> np.ndarray:
+def generalized_kuwahara(image: np.ndarray, radius: int = _default("radius"),
+                         sharpness: float = _default("sharpness"),
+                         weights: str = _default("weights")) -> np.ndarray:
     """Generalized Kuwahara filter (Papari et al. 2007): 8 weighted sectors of a disc."""
     return _call("generalized", image, radius=radius, sharpness=sharpness, weights=weights)
 
 
-def anisotropic_kuwahara(image: np.ndarray, radius: int = 6, sharpness: float = 8.0,
-                         alpha: float = 1.0, weights: str = "polynomial",
-                         tensor_sigma: float = 2.0) -> np.ndarray:
+def anisotropic_kuwahara(image: np.ndarray, radius: int = _default("radius"),
+                         sharpness: float = _default("sharpness"), alpha: float = _default("alpha"),
+                         weights: str = _default("weights"),
+                         tensor_sigma: float = _default("tensor_sigma")) -> np.ndarray:
     """Anisotropic Kuwahara filter (Kyprianidis et al. 2009): sectors of a tangent-aligned ellipse."""
     return _call("anisotropic", image, radius=radius, sharpness=sharpness, alpha=alpha,
                  weights=weights, tensor_sigma=tensor_sigma)
-

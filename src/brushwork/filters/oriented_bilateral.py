@@ -23,14 +23,23 @@ computes its field once.  The registered technique is ``bilateral`` in
 from __future__ import annotations
 
 import math
+from typing import Annotated
 
 import numpy as np
 
 from ..errors import InputError, ParameterError
+from ..params import param
 from ..progress import report
 
 __all__ = ["oriented_bilateral_lab", "flow_bilateral_lab", "check_lab", "check_run", "padded_copy",
-           "bilateral_radius"]
+           "bilateral_radius", "GradientSigma"]
+
+GradientSigma = Annotated[float, param(1.0, "Spatial standard deviation of the flow-based bilateral "
+                                       "filter's pass across the flow, in pixels (narrow keeps thin "
+                                       "lines; Kang et al. keep it narrower than along the flow).",
+                                       symbol="sigma_g", ge=0.5, le=10.0, unit="px")]
+"""The flow-based bilateral pass's own parameter, ``gradient_sigma`` (its pass along the flow
+takes the bilateral pass's ``spatial_sigma``)."""
 
 
 def check_lab(lab) -> np.ndarray:

@@ -19,17 +19,19 @@ boundaries.  The filters themselves are in :mod:`brushwork.filters.diffusion`.
 
 from __future__ import annotations
 
-from typing import Literal
+from typing import Literal, Self
 
 import numpy as np
+from pydantic import model_validator
 
 from .. import debug
+from ..fields.etf import EtfIterations, EtfRadius
 from ..image import check_image
 from ..params import Params, param
 from ..progress import report
 from ..registry import register
-from .diffusion import (MAX_DT_DIFFUSION, MAX_DT_SHOCK, etf_normal, guide_of, padded, run_curvature,
-                        run_shock, unpadded)
+from .diffusion import (MAX_DT_DIFFUSION, MAX_DT_SHOCK, Constraint, ShockSigma, TimeStep, etf_normal,
+                        guide_of, padded, run_curvature, run_shock, unpadded)
 
 __all__ = ["ShapeSimplifyParams", "shape_simplify"]
 
@@ -44,16 +46,20 @@ class ShapeSimplifyParams(Params):
         "(Algorithm 1).")
     rounds: int = param(4, "Rounds of (curvature flow, shock filter).", symbol="m", ge=1, le=100)
     iterations: int = param(10, "Curvature-flow time steps per round.", symbol="k", ge=1, le=500)
-    time_step: float = param(0.25, "Time step of the curvature flow (explicit scheme, at most 0.25).",
-                             symbol="dt", gt=0.0, le=MAX_DT_DIFFUSION)
-    constraint: float = param(1.0, "Weight of the ETF constraint (0 makes CMCF plain MCF).",
-                              symbol="r", ge=0.0, le=1.0)
-    flow_radius: int = param(5, "Radius of the edge tangent flow filter, in pixels.", ge=1, le=16, unit="px")
-    flow_iterations: int = param(2, "Iterations of the edge tangent flow filter.", ge=0, le=10)
-    shock_sigma: float = param(1.0, "Scale of the Gaussian before the shock filter's Laplacian, in pixels.",
-                               symbol="sigma", ge=0.3, le=10.0, unit="px")
+    time_step: TimeStep  # of the curvature flow: at most 0.25, checked below
+    constraint: Constraint
+    etf_radius: EtfRadius
+    etf_iterations: EtfIterations = 2
+    shock_sigma: ShockSigma
     shock_iterations: int = param(2, "Shock-filter steps per round (time step 0.5 each; 0 disables it).",
                                   ge=0, le=20)
+
+    @model_validator(mode="after")
+    def _stable(self) -> Self:
+        if self.time_step > MAX_DT_DIFFUSION:  # the shared declaration allows the shock filter's 0.5
+            raise ValueError(f"time_step (dt = {self.time_step:g}) must be at most {MAX_DT_DIFFUSION:g} "
+                             "for the curvature flow (explicit scheme stability)")
+        return self
 
 
 @register("shape-simplify", params=ShapeSimplifyParams, kind="image",
@@ -100,7 +106,7 @@ def shape_simplify(image: np.ndarray, params: ShapeSimplifyParams | None = None,
         normal = None
         if p.flow == "constrained" and p.constraint > 0.0:
             current = img if first else unpadded(buf, gray)
-            normal = etf_normal(current, radius=p.flow_radius, iterations=p.flow_iterations, show=first)
+            normal = etf_normal(current, radius=p.etf_radius, iterations=p.etf_iterations, show=first)
             if first and debug.enabled():
                 gy, gx = np.gradient(guide_of(buf)[1:-1, 1:-1])
                 s = np.abs(normal[0] * gx + normal[1] * gy) / np.sqrt(gx * gx + gy * gy + 1e-6)

@@ -14,11 +14,11 @@ import numpy as np
 
 from .. import debug
 from ..fields import structure_tensor, tensor_eigen
+from ..fields.structure_tensor import TensorSigma
 from ..image import check_image
-from ..params import param
 from ..registry import register
 from .abstraction import AbstractionParams, abstraction_pipeline
-from .flow_dog import flow_dog
+from .flow_dog import EdgeSmoothing, flow_dog
 from .oriented_bilateral import oriented_bilateral_lab
 
 __all__ = ["StructureAdaptiveParams", "structure_adaptive"]
@@ -27,10 +27,8 @@ __all__ = ["StructureAdaptiveParams", "structure_adaptive"]
 class StructureAdaptiveParams(AbstractionParams):
     """Parameters of Kyprianidis & Döllner's structure adaptive abstraction."""
 
-    tensor_sigma: float = param(2.0, "Smoothing of the structure tensor that orients the filters, in pixels.",
-                                symbol="sigma_t", ge=0.5, le=10.0, unit="px")
-    edge_smoothing: float = param(3.0, "Length scale of the edge smoothing along the flow, in pixels.",
-                                  symbol="sigma_m", ge=0.5, le=10.0, unit="px")
+    tensor_sigma: TensorSigma  # orients the filters
+    edge_smoothing: EdgeSmoothing
 
 
 @register("structure-adaptive", params=StructureAdaptiveParams, kind="image",

@@ -15,11 +15,12 @@ import numpy as np
 from pydantic import model_validator
 
 from .. import debug
-from ..fields.pyramid import expand_to, pyramid_level
+from ..fields.pyramid import PyramidLevels, expand_to, pyramid_level
 from ..image import check_image, lab_to_rgb, luma, rgb_to_lab
 from ..params import Params, param
 from ..progress import report
 from ..registry import register
+from .bilateral import RangeSigma, SpatialSigma
 
 __all__ = ["StylizedARParams", "stylized_ar"]
 
@@ -27,16 +28,13 @@ __all__ = ["StylizedARParams", "stylized_ar"]
 class StylizedARParams(Params):
     """Parameters of Fischer et al.'s cartoon-like stylization."""
 
-    levels: int = param(1, "Gaussian pyramid levels below full resolution where colour is filtered.",
-                        ge=0, le=4)
+    levels: PyramidLevels
     iterations: int = param(3, "Bilateral filter iterations at the reduced resolution.", ge=1, le=10)
-    spatial_sigma: float = param(3.0, "Spatial standard deviation of the bilateral filter, in "
-                                 "pixels of the reduced image.", symbol="sigma_d", ge=0.5, le=10.0)
-    range_sigma: float = param(8.0, "Range standard deviation of the bilateral filter, in CIE Lab units.",
-                               symbol="sigma_r", ge=0.5, le=60.0)
+    spatial_sigma: SpatialSigma  # in pixels of the reduced image
+    range_sigma: RangeSigma = 8.0
     edges: bool = param(True, "Draw the dilated Canny edges in black.")
-    edge_sigma: float = param(1.5, "Gaussian smoothing before edge detection (Canny's own first step), "
-                              "in pixels.", symbol="sigma", ge=0.0, le=5.0, unit="px")
+    canny_sigma: float = param(1.5, "Gaussian smoothing before edge detection (Canny's own first step), "
+                               "in pixels.", symbol="sigma", ge=0.0, le=5.0, unit="px")
     edge_low: float = param(0.15, "Lower Canny hysteresis threshold, on gradients of luma in [0, 1].",
                             ge=0.0, le=1.0)
     edge_high: float = param(0.35, "Upper Canny hysteresis threshold, on gradients of luma in [0, 1].",
@@ -61,7 +59,7 @@ def stylized_ar(image: np.ndarray, params: StylizedARParams | None = None, /, **
     absolute channel differences (L1) rather than the Euclidean distance.  The paper works in
     RGB on the GPU; Lab makes the range sigma perceptual.  Canny runs on 8-bit luma because
     OpenCV's Canny takes 8-bit input only; its thresholds are given here on the [0, 1] scale.
-    OpenCV's Canny leaves out Canny's (1986) Gaussian smoothing step; ``edge_sigma`` puts it
+    OpenCV's Canny leaves out Canny's (1986) Gaussian smoothing step; ``canny_sigma`` puts it
     back, so fine texture (wood grain, fur) does not turn into a thicket of lines.
     """
     import cv2  # lazily: keeps `brushwork --help` instant
@@ -81,8 +79,8 @@ def stylized_ar(image: np.ndarray, params: StylizedARParams | None = None, /, **
     out = lab_to_rgb(np.ascontiguousarray(colour))
     if p.edges:
         gray = luma(img)
-        if p.edge_sigma > 0:
-            gray = cv2.GaussianBlur(gray, (0, 0), p.edge_sigma, borderType=cv2.BORDER_REPLICATE)
+        if p.canny_sigma > 0:
+            gray = cv2.GaussianBlur(gray, (0, 0), p.canny_sigma, borderType=cv2.BORDER_REPLICATE)
         gray8 = np.round(gray * 255.0).astype(np.uint8)
         edges = cv2.Canny(gray8, p.edge_low * 255.0, p.edge_high * 255.0, L2gradient=True)
         if p.edge_width > 1:

@@ -18,9 +18,10 @@ import numpy as np
 from .. import debug
 from ..fields.blur import gaussian_blur
 from ..image import check_image, rgb_to_lab
+from ..fields.structure_tensor import TensorSigma
 from ..params import Params, param
 from ..registry import register
-from .flow_dog import flow_smooth, flow_xdog, tensor_tangent
+from .flow_dog import EdgeSmoothing, flow_smooth, flow_xdog, tensor_tangent
 from .isotropic_dog import as_line_drawing, hatch_threshold, soft_threshold, xdog_sharpen
 
 __all__ = ["XDogParams", "xdog"]
@@ -40,10 +41,8 @@ class XDogParams(Params):
                            "is white.", symbol="epsilon", ge=-100.0, le=200.0)
     phi: float = param(0.017, "Steepness of the soft threshold, per L unit (large: black and white).",
                        symbol="phi", ge=0.001, le=100.0)
-    sigma_m: float = param(4.4, "Scale of the smoothing along the flow (method flow), in pixels.",
-                           symbol="sigma_m", ge=0.5, le=20.0, unit="px")
-    tensor_sigma: float = param(2.28, "Smoothing of the structure tensor that gives the flow, "
-                                "in pixels.", symbol="sigma_c", ge=0.5, le=10.0, unit="px")
+    edge_smoothing: EdgeSmoothing = 4.4  # method flow
+    tensor_sigma: TensorSigma = 2.28  # the flow's structure tensor
     antialias: float = param(1.0, "Scale of a final smoothing of the result along the flow "
                              "(isotropic for method isotropic), in pixels; 0 turns it off.",
                              symbol="sigma_a", ge=0.0, le=5.0, unit="px")
@@ -64,13 +63,6 @@ class XDogParams(Params):
 @register("xdog", params=XDogParams, kind="image", references=["winnemoller2012", "kyprianidis2008"])
 def xdog(image: np.ndarray, params: XDogParams | None = None, /, **overrides) -> np.ndarray:
     """eXtended difference of Gaussians: sketches, black-and-white thresholding, woodcut, hatching.
-
-    Parameters
-    ----------
-    image : numpy.ndarray
-        Contract image, ``(H, W)`` or ``(H, W, 3)`` float in [0, 1]; not modified.
-    params : XDogParams, mapping or None
-        Parameters; keyword *overrides* are applied on top.
 
     Returns
     -------
@@ -98,7 +90,7 @@ def xdog(image: np.ndarray, params: XDogParams | None = None, /, **overrides) ->
     tangent = None
     if p.method == "flow":
         tangent = tensor_tangent(img, p.tensor_sigma)
-        _, sharpened = flow_xdog(L, tangent, sigma=p.sigma, sigma_m=p.sigma_m, p=p.p,
+        _, sharpened = flow_xdog(L, tangent, sigma=p.sigma, sigma_m=p.edge_smoothing, p=p.p,
                                  epsilon=p.epsilon, phi=p.phi, k=p.k, return_response=True)
     else:
         sharpened = xdog_sharpen(L, sigma=p.sigma, p=p.p, k=p.k)

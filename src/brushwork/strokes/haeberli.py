@@ -57,7 +57,7 @@ class HaeberliParams(RenderParams):
     """Parameters of Haeberli's paint by numbers (the automatic variant after Haggerty)."""
 
     placement: Literal["grid", "random"] = param("grid", "Where strokes go: regular lattices or random points.")
-    density: float = param(2.0, "Average number of strokes covering each pixel.", ge=0.5, le=16.0)
+    density: float = param(2.0, "Average number of strokes covering each pixel.", ge=0.25, le=16.0)
     size_min: float = param(4.0, "Stroke length where the edge magnitude is strongest, in pixels.",
                             ge=1.0, le=256.0, unit="px")
     size_max: float = param(24.0, "Stroke length in flat regions, in pixels.", ge=1.0, le=256.0, unit="px")
@@ -76,10 +76,10 @@ class HaeberliParams(RenderParams):
     rgb_noise: float = param(0.04, "Random change of each colour channel, uniform in +- this "
                                    "(Haeberli's RGB noise).", ge=0.0, le=0.5)
     angle_jitter: float = param(0.0, "Random turn of each stroke, uniform in +- this many degrees.",
-                                ge=0.0, le=90.0, unit="deg")
+                                symbol="Delta theta", ge=0.0, le=90.0, unit="deg")
     order: Literal["random", "coarse-to-fine"] = param("random", "Painting order: random (Haggerty) or "
                                                                  "large strokes first.")
-    opacity: float = param(1.0, "Opacity of every stroke.", ge=0.0, le=1.0)
+    opacity: float = param(1.0, "Opacity of every stroke.", symbol="alpha", ge=0.01, le=1.0)
 
     @model_validator(mode="after")
     def _ranges(self) -> Self:

@@ -41,6 +41,7 @@ from pydantic import model_validator
 from .. import debug
 from ..fields.blur import gaussian_blur
 from ..fields.orientation import guide_tangent
+from ..filters.diffusion import DiffusionContrast, perona_malik
 from ..guides import check_mask
 from ..image import check_image, luma, to_rgb
 from ..params import param
@@ -100,8 +101,7 @@ class HertzmannParams(RenderParams):
     prefilter: Literal["gaussian", "perona-malik"] = param(
         "gaussian", "Filter making the reference images: Gaussian blur, or edge-preserving Perona-Malik "
         "diffusion of the same scale.")
-    diffusion_contrast: float = param(0.05, "Contrast K of the Perona-Malik prefilter (differences above it "
-                                      "are kept as edges).", symbol="K", ge=0.005, le=1.0)
+    diffusion_contrast: DiffusionContrast  # the Perona-Malik prefilter
     direction_smoothing: float = param(0.0, "Low-pass filter of the hop direction: smoothing of the gradient's "
                                        "structure tensor, in brush radii (0: raw Sobel gradient).",
                                        ge=0.0, le=4.0)
@@ -136,8 +136,6 @@ def reference(rgb: np.ndarray, sigma: float, p: HertzmannParams) -> np.ndarray:
     if sigma < 0.3:
         return rgb
     if p.prefilter == "perona-malik":
-        from ..filters.diffusion import perona_malik
-
         # linear diffusion for time t blurs by sigma = sqrt(2 t): 2 sigma^2 steps of 0.25
         steps = min(max(1, round(2.0 * sigma * sigma)), _MAX_DIFFUSION_STEPS)
         return perona_malik(rgb, iterations=steps, time_step=0.25, contrast=p.diffusion_contrast)

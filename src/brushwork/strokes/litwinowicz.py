@@ -67,14 +67,12 @@ class LitwinowiczParams(RenderParams):
                            ge=1.0, le=64.0, unit="px")
     jitter: float = param(0.5, "Random offset of each centre, as a fraction of the spacing "
                                "(1: anywhere in its cell).", ge=0.0, le=1.0)
-    radius_min: float = param(1.5, "Smallest brush radius, in pixels.", symbol="radius", ge=0.5, le=32.0,
-                              unit="px")
-    radius_max: float = param(2.5, "Largest brush radius, in pixels.", symbol="radius", ge=0.5, le=32.0,
-                              unit="px")
+    radius_min: float = param(1.5, "Smallest brush radius, in pixels.", ge=0.5, le=32.0, unit="px")
+    radius_max: float = param(2.5, "Largest brush radius, in pixels.", ge=0.5, le=32.0, unit="px")
     length_min: float = param(4.0, "Shortest stroke length (end to end, before clipping), in pixels.",
-                              symbol="length", ge=0.0, le=256.0, unit="px")
+                              ge=0.0, le=256.0, unit="px")
     length_max: float = param(10.0, "Longest stroke length (end to end, before clipping), in pixels.",
-                              symbol="length", ge=0.0, le=256.0, unit="px")
+                              ge=0.0, le=512.0, unit="px")
     clip: bool = param(True, "Stop strokes at edges: where the blurred image's Sobel magnitude starts "
                              "to fall.")
     clip_threshold: float = param(0.02, "Smallest Sobel magnitude of an edge that clips strokes "
@@ -95,7 +93,7 @@ class LitwinowiczParams(RenderParams):
     color_source: Literal["image", "blurred"] = param("image", "Sample stroke colours from the image or "
                                                                "from its blurred version.")
     curved: bool = param(False, "Bend strokes along the orientation field instead of painting straight lines.")
-    opacity: float = param(1.0, "Opacity of every stroke.", ge=0.0, le=1.0)
+    opacity: float = param(1.0, "Opacity of every stroke.", symbol="alpha", ge=0.01, le=1.0)
 
     @model_validator(mode="after")
     def _ranges(self) -> Self:

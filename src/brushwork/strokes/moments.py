@@ -80,8 +80,8 @@ class MomentsParams(RenderParams):
 
     window: float = param(32.0, "Side of the largest window, the size of the largest strokes, in pixels.",
                           symbol="S", ge=3.0, le=256.0, unit="px")
-    window_min: float = param(8.0, "Side of the smallest window, in pixels.", symbol="S", ge=3.0, le=256.0,
-                              unit="px")
+    window_min: float = param(8.0, "Side of the smallest window, in pixels.", symbol="S_min", ge=3.0,
+                              le=256.0, unit="px")
     scales: int = param(3, "Number of window sides from window down to window_min (log spaced).",
                         ge=1, le=8)
     coherence: float = param(0.4, "Fraction of a window the stroke colour must fill (M00 / S^2) for that "
@@ -94,14 +94,14 @@ class MomentsParams(RenderParams):
     length_scale: float = param(1.0, "Factor on every stroke's length l.", ge=0.1, le=4.0)
     aspect: float = param(3.0, "Smallest length over width of a stroke: rounder rectangles are "
                                "stretched along theta, keeping their area (1: the paper's rectangles).",
-                          ge=1.0, le=8.0)
+                          ge=1.0, le=16.0)
     blur_sigma: float = param(1.0, "Standard deviation of the Gaussian blur of the photo before the "
                                    "analysis and colour sampling, in pixels (0: none).", ge=0.0, le=16.0,
                               unit="px")
     anisotropy_min: float = param(0.3, "Moment anisotropy sqrt(b^2 + (a - c)^2) / (a + c) below which a stroke "
                                        "takes its angle from the orientation of its anisotropic neighbours, "
                                        "interpolated (0: always its own theta).", ge=0.0, le=1.0)
-    opacity: float = param(1.0, "Opacity of every stroke.", ge=0.0, le=1.0)
+    opacity: float = param(1.0, "Opacity of every stroke.", symbol="alpha", ge=0.01, le=1.0)
 
     @model_validator(mode="after")
     def _ranges(self) -> Self:

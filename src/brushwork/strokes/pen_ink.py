@@ -50,6 +50,7 @@ from .. import debug
 from ..fields import gaussian_gradients, structure_tensor, tensor_eigen
 from ..fields.blur import gaussian_blur
 from ..fields.orientation import fill_orientation, guide_field
+from ..fields.structure_tensor import TensorSigma
 from ..guides import check_mask
 from ..image import check_image, luma
 from ..params import param
@@ -89,30 +90,29 @@ class PenInkParams(RenderParams):
                                    "drawing, 1: faithful).", ge=0.2, le=5.0)
     white_level: float = param(0.0, "Darkness below which the paper stays white; darker tones are "
                                     "stretched to fill the range.", ge=0.0, le=0.9)
-    layers: int = param(3, "Number of hatching directions: 1 hatching only, 2 cross-hatching, 3 with a "
-                           "diagonal third.", ge=1, le=3)
+    directions: int = param(3, "Number of hatching directions: 1 hatching only, 2 cross-hatching, 3 with "
+                               "a diagonal third.", ge=1, le=3)
     cross_start: float = param(0.35, "Darkness from which the second direction is added.", ge=0.02, le=0.98)
     third_start: float = param(0.65, "Darkness from which the third direction is added.", ge=0.02, le=0.99)
     cross_angle: float = param(80.0, "Angle between the first and the second hatching direction "
                                      "(the third bisects the other angle).", ge=10.0, le=90.0, unit="deg")
     field: Literal["tensor", "fixed"] = param("tensor", "Direction of the first hatching: along the "
                                               "structure tensor's tangent, or a fixed angle.")
-    field_sigma: float = param(5.0, "Standard deviation of the smoothing of the structure tensor, in "
-                                    "pixels.", ge=0.5, le=32.0, unit="px")
+    tensor_sigma: TensorSigma = 5.0  # field = tensor
     orientation_threshold: float = param(0.03, "Gradient strength (square root of the tensor's major "
                                                "eigenvalue) from which the tensor keeps its own "
                                                "direction; weaker pixels are interpolated.",
                                          ge=0.0, le=1.0)
     hatch_angle: float = param(45.0, "Hatching angle with field = fixed, counter-clockwise from the right.",
-                               ge=0.0, le=180.0, unit="deg")
-    length_min: float = param(8.0, "Shortest hatching line (before clipping), in pixels.", ge=2.0,
+                               ge=-180.0, le=180.0, unit="deg")
+    length_min: float = param(8.0, "Shortest hatching line (before clipping), in pixels.", ge=0.0,
                               le=256.0, unit="px")
-    length_max: float = param(40.0, "Longest hatching line (before clipping), in pixels.", ge=2.0,
+    length_max: float = param(40.0, "Longest hatching line (before clipping), in pixels.", ge=0.0,
                               le=512.0, unit="px")
     spacing_jitter: float = param(0.2, "Random change of the spacing between neighbouring lines, as a "
                                        "fraction.", ge=0.0, le=0.25)
     angle_jitter: float = param(4.0, "Random turn of each line against the field, uniform in +- this.",
-                                ge=0.0, le=30.0, unit="deg")
+                                symbol="Delta theta", ge=0.0, le=90.0, unit="deg")
     waviness: float = param(0.35, "Amplitude of the hand-drawn wobble of each line, in pixels.",
                             ge=0.0, le=4.0, unit="px")
     wave_length: float = param(24.0, "Mean wavelength of the wobble, in pixels.", ge=4.0, le=256.0, unit="px")
@@ -120,8 +120,8 @@ class PenInkParams(RenderParams):
                              "magnitude).")
     clip_threshold: float = param(0.04, "Gradient magnitude of an edge that stops lines (intensity per "
                                         "pixel).", ge=0.0, le=1.0)
-    edge_sigma: float = param(1.5, "Scale of the Gaussian derivative for clipping and outlines, in pixels.",
-                              ge=0.5, le=8.0, unit="px")
+    derivative_sigma: float = param(1.5, "Scale of the Gaussian derivative for clipping and outlines, in "
+                                         "pixels.", ge=0.5, le=8.0, unit="px")
     outline: bool = param(True, "Draw outline strokes along strong edges.")
     outline_threshold: float = param(0.08, "Gradient magnitude of an edge that gets an outline (intensity "
                                            "per pixel).", ge=0.0, le=1.0)
@@ -132,7 +132,7 @@ class PenInkParams(RenderParams):
     def _ranges(self) -> Self:
         if self.length_min > self.length_max:
             raise ValueError(f"length_min ({self.length_min}) must not exceed length_max ({self.length_max})")
-        if self.layers == 3 and self.cross_start >= self.third_start:
+        if self.directions == 3 and self.cross_start >= self.third_start:
             raise ValueError(f"cross_start ({self.cross_start}) must be below third_start "
                              f"({self.third_start})")
         return self
@@ -171,7 +171,7 @@ def _base_field(p: PenInkParams, img: np.ndarray, orientation) -> np.ndarray:
         t[..., 0], t[..., 1] = math.cos(a), math.sin(a)
         return t
     else:
-        eig = tensor_eigen(structure_tensor(img, sigma_smooth=p.field_sigma))
+        eig = tensor_eigen(structure_tensor(img, sigma_smooth=p.tensor_sigma))
         raw, known = eig.tangent, np.sqrt(eig.lambda1) >= p.orientation_threshold
         debug.view("tensor-orientation", raw, "orientation")
         debug.view("strong-tensor", known.astype(np.float32), "unit")
@@ -302,7 +302,7 @@ def pen_and_ink(image: np.ndarray, params: PenInkParams | None = None, /, *, see
     tone = gaussian_blur(gray, p.tone_sigma) if p.tone_sigma > 0 else gray
     dark = np.clip((1.0 - tone - p.white_level) / (1.0 - p.white_level), 0.0, 1.0) ** p.tone_gamma
     debug.view("target-darkness", dark.astype(np.float32), "scalar")
-    gx, gy = gaussian_gradients(gray, p.edge_sigma)
+    gx, gy = gaussian_gradients(gray, p.derivative_sigma)
     mag = np.hypot(gx, gy).astype(np.float32)
     width = np.full((h, w), p.line_width, np.float32)
     length_hi = np.full((h, w), p.length_max, np.float32)
@@ -314,7 +314,7 @@ def pen_and_ink(image: np.ndarray, params: PenInkParams | None = None, /, *, see
     debug.view("edge-magnitude", mag, "scalar")
     base = _base_field(p, img, orientation)
 
-    starts = [0.0, p.cross_start, p.third_start][:p.layers]
+    starts = [0.0, p.cross_start, p.third_start][:p.directions]
     angles = [0.0, p.cross_angle, 90.0 + 0.5 * p.cross_angle]
     parts = []
     for k, cover in enumerate(layer_coverage(dark, starts)):
