@@ -3,7 +3,6 @@ difference masking, strokes carried by the flow, the bounded stroke set, saved s
 
 from __future__ import annotations
 
-import cv2
 import numpy as np
 import pytest
 import skimage.data
@@ -14,12 +13,11 @@ from brushwork.metrics import coherence
 from brushwork.strokes.hertzmann import HertzmannParams, layer_radii
 from brushwork.strokes.model import StrokeSet
 from brushwork.strokes.render import render_strokes
-from brushwork.video import Motion, estimate_motion
+from brushwork.video import Motion
 from brushwork.video import temporal as tm
 from brushwork.video.jobs import load_state, save_state
 from brushwork.video.paint_over import (MAX_DIFFERENCE, PaintOver, PaintOverParams,
                                         carry_strokes, change_map, hidden_strokes)
-from helpers import clip
 
 HERTZMANN = registry.get_technique("hertzmann")
 
@@ -194,13 +192,9 @@ def test_mismatched_frames_are_refused():
 
 
 @pytest.fixture(scope="module")
-def bbb():
-    """First 12 frames of Big Buck Bunny at 256 x 144 and the motion between them."""
-    from brushwork.io.video import VideoReader
-
-    with VideoReader(clip("bigbuckbunny.mp4"), stop=12) as r:
-        frames = [cv2.resize(f, (256, 144), interpolation=cv2.INTER_AREA) for f in r]
-    return frames, [None] + [estimate_motion(a, b) for a, b in zip(frames, frames[1:])]
+def bbb(bunny_256_motion):
+    """First 12 frames of Big Buck Bunny at 256 x 144 and the motion between them (conftest)."""
+    return bunny_256_motion
 
 
 def test_paint_over_is_far_more_coherent_than_per_frame_on_real_footage(bbb):

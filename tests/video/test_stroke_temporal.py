@@ -11,14 +11,13 @@ from scipy.spatial import cKDTree
 
 from brushwork import registry
 from brushwork.io.images import read_image
-from brushwork.io.video import VideoReader, VideoWriter
+from brushwork.io.video import VideoWriter
 from brushwork.metrics import coherence
 from brushwork.video import Motion, estimate_motion
 from brushwork.video import temporal as tm
 from brushwork.video._stroke_video import fill_in, thin_out
 from brushwork.video.driver import render_video
 from brushwork.video.jobs import load_state, save_state
-from helpers import clip
 
 METHODS = ["litwinowicz", "hays-essa"]
 H, W = 72, 96
@@ -233,11 +232,9 @@ class Stop(Exception):
 
 
 @pytest.fixture(scope="module")
-def bbb():
-    """12 frames of Big Buck Bunny at 256 x 144 and the motion between them."""
-    with VideoReader(clip("bigbuckbunny.mp4"), stop=12) as r:
-        frames = [cv2.resize(f, (256, 144), interpolation=cv2.INTER_AREA) for f in r]
-    return frames, [None] + [estimate_motion(a, b) for a, b in zip(frames, frames[1:])]
+def bbb(bunny_256_motion):
+    """12 frames of Big Buck Bunny at 256 x 144 and the motion between them (conftest)."""
+    return bunny_256_motion
 
 
 @pytest.mark.parametrize("method", METHODS)

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 
-import cv2
 import numpy as np
 import pytest
 import skimage.data
@@ -18,9 +17,6 @@ from brushwork.video import Motion, estimate_motion
 from brushwork.video import temporal as tm
 from brushwork.video.flow_blend import FlowBlend, FlowBlendParams
 from brushwork.video.jobs import load_state, save_state
-from helpers import clip
-
-BBB = clip("bigbuckbunny.mp4")
 
 
 class NoiseParams(Params):
@@ -206,12 +202,9 @@ def test_state_round_trip_continues_exactly(tmp_path):
 # ---------------------------------------------------------------- real footage
 
 @pytest.fixture(scope="module")
-def bbb_small():
+def bbb_small(bunny_320):
     """First 40 frames of Big Buck Bunny at 320 x 180 and the motion between them."""
-    from brushwork.io.video import VideoReader
-
-    with VideoReader(BBB, stop=40) as r:
-        frames = [cv2.resize(f, (320, 180), interpolation=cv2.INTER_AREA) for f in r]
+    frames = bunny_320[:40]
     return frames, [None] + [estimate_motion(a, b) for a, b in zip(frames, frames[1:])]
 
 

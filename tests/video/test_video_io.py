@@ -54,10 +54,10 @@ def one_line_naming(exc: pytest.ExceptionInfo, path) -> None:
 
 
 @pytest.fixture(scope="module")
-def bbb_frames() -> list[np.ndarray]:
-    """Every frame of Big Buck Bunny, read by VideoReader and shrunk to 320 x 180."""
-    with VideoReader(BBB) as reader:
-        return [small(f) for f in reader]
+def bbb_frames(bunny_320) -> tuple[np.ndarray, ...]:
+    """Every frame of Big Buck Bunny, read by VideoReader and shrunk to 320 x 180 (conftest,
+    with the same resize as `small`)."""
+    return bunny_320
 
 
 @pytest.fixture(scope="module")
