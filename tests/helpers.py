@@ -1,4 +1,5 @@
-"""Synthetic fixtures shared by several test modules (importable: `pythonpath = tests`)."""
+"""Helpers shared by several test modules (importable: `pythonpath = tests`): synthetic images,
+real clips, and running the `brushwork` command in-process (run_cli) or in a real process."""
 
 from __future__ import annotations
 
