@@ -1,5 +1,6 @@
-"""The test suite itself: no test hidden by a later one of the same name, and every expected
-exception checked for its documented message (DESIGN.md: ``pytest.raises(match=)``).
+"""The test suite itself: no test hidden by a later one of the same name, every test asserts
+something, and every expected exception is checked for its documented message (DESIGN.md:
+``pytest.raises(match=)``).
 
 Both read the test modules with :mod:`ast`; nothing is imported or run.
 """
@@ -7,6 +8,7 @@ Both read the test modules with :mod:`ast`; nothing is imported or run.
 from __future__ import annotations
 
 import ast
+import functools
 from collections import Counter
 from pathlib import Path
 
@@ -20,6 +22,7 @@ def _modules() -> list[Path]:
     return sorted(p for p in TESTS.rglob("*.py") if "__pycache__" not in p.parts)
 
 
+@functools.cache
 def _tree(path: Path) -> ast.Module:
     return ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
 
@@ -59,6 +62,32 @@ def raises_without_match(tree: ast.Module) -> list[int]:
                   and not any(k.arg == "match" for k in node.keywords))
 
 
+_CHECKS = {"raises", "warns", "deprecated_call", "fail"}
+
+
+def _call_name(func: ast.expr) -> str:
+    return func.attr if isinstance(func, ast.Attribute) else getattr(func, "id", "")
+
+
+def unasserting_tests(tree: ast.Module) -> list[str]:
+    """Test functions with no ``assert``, no ``pytest.raises``/``warns``/``fail`` and no call of
+    anything named ``*assert*`` (``np.testing.assert_allclose``, a module's ``_assert_...``)."""
+    empty = []
+    for node in ast.walk(tree):
+        if isinstance(node, (ast.FunctionDef, ast.AsyncFunctionDef)) and node.name.startswith("test"):
+            if not any(isinstance(n, ast.Assert)
+                       or isinstance(n, ast.Call) and ("assert" in _call_name(n.func).lower()
+                                                       or _call_name(n.func) in _CHECKS)
+                       for n in ast.walk(node)):
+                empty.append(node.name)
+    return empty
+
+
+def test_every_test_asserts_something():
+    empty = {_rel(p): names for p in _modules() if (names := unasserting_tests(_tree(p)))}
+    assert not empty, f"tests that can only fail by crashing: {empty}"
+
+
 def test_no_test_module_defines_a_name_twice():
     shadowed = {_rel(p): d for p in _modules() if (d := duplicate_definitions(_tree(p)))}
     assert not shadowed, f"later definitions hide earlier ones (rename one): {shadowed}"
@@ -88,4 +117,8 @@ def test_the_checks_catch_what_they_are_for():
     assert duplicate_definitions(tree) == ["test_a (x2)", "TestB.test_c (x2)"]
     assert raises_without_match(tree) == [8, 12]
     assert duplicate_definitions(ast.parse("def test_a(): pass\ndef test_b(): pass\n")) == []
+    assert unasserting_tests(tree) == ["test_a", "test_c", "test_c"]  # the first test_a
+    assert unasserting_tests(ast.parse(
+        "def test_x():\n    np.testing.assert_allclose(1, 1)\n"
+        "def test_y():\n    _assert_one_line_error(r, 'x')\n")) == []
 
