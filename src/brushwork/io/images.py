@@ -403,11 +403,3 @@ def _atomic_write(out: Path, data: bytes, where: str) -> None:
         raise InputError(f"{where}: is a folder") from exc
     except OSError as exc:
         raise InputError(f"{where}: {error_reason(exc)}") from exc
-
-
-# The private spellings of the message helpers, for the io and front-end modules that still
-# import them from here (io/video.py, io/_audio.py, io/containers.py, video/_assemble.py,
-# cli/commands.py); new code imports the public names from brushwork.io.paths.
-_q = quote_path
-_reason = error_reason
-_check_target = check_target

@@ -355,6 +355,3 @@ class FrameStore:
     @property
     def closed(self) -> bool:
         return not self._finalizer.alive
-
-
-_list_frames = list_frames  # the old private spelling, until io/muxing.py imports list_frames
