@@ -97,7 +97,7 @@ def test_layers_later_wins():
      "unknown parameter 'frame'.*parameters are: temporal, start, stop, fps"),
     ({"technique": "abstraction", "svg": {"plotter": True}}, ParameterError,
      "svg settings apply to stroke techniques"),
-    ({"technique": "hertzmann", "svg": {"pens": 3}}, ParameterError, "apply with plotter mode"),
+    ({"technique": "hertzmann", "svg": {"pens": 3}}, ParameterError, "apply with --plotter"),
     ({"technique": "hertzmann", "svg": {"plotter": True, "palette": "#12345"}}, ParameterError,
      "palette colour must be '#rrggbb'"),
     ({"technique": "abstraction", "guides": {"emphasis": "m.png"}}, ParameterError,

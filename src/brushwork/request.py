@@ -136,7 +136,7 @@ class SvgParams(Params):
     def check(self) -> None:
         """Refuse pens or a palette without plotter mode (they would be ignored)."""
         if (self.pens is not None or self.palette is not None) and not self.plotter:
-            raise ParameterError("svg: pens and palette apply with plotter mode (--plotter)")
+            raise ParameterError("svg: pens and palette apply with --plotter (plotter mode)")
 
     def to_svg_kwargs(self) -> dict[str, Any]:
         """Keyword arguments of :func:`brushwork.strokes.svg.to_svg`."""

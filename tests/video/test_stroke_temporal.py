@@ -128,8 +128,7 @@ def test_deaths_keep_the_density_bounded(method):
         s.step(frame, zoom)
     ids, c = s.centres()
     spacing = s.params.spacing
-    if method == "hays-essa":  # layer 0 (twice the spacing) everywhere
-        spacing *= 2
+    if method == "hays-essa":  # layer 0 (the painter's spacing) everywhere
         c = c[s.population.cols["layer"][s.population.cols["fade"] < 0] == 0]
     d = cKDTree(c).query(c, k=2)[0][:, 1]
     assert d.min() >= 0.5 * spacing - 1e-3  # min_distance
@@ -261,7 +260,7 @@ def test_a_killed_render_resumes_to_the_same_frames(bbb, tmp_path, method):
     render_video("litwinowicz", src, tmp_path / "whole" / "%03d.png", **kw)
 
     def stop(done, total, label):
-        if done >= 6:
+        if done >= 6 and label != "finding cuts":  # frames, not the plan's cut pass
             raise Stop(f"stopped after frame {done}")
 
     out = tmp_path / "out" / "%03d.png"

@@ -27,15 +27,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..image import REC709
+from ..fields.colour_difference import error_map, highpass, lowpass
 
-__all__ = ["stale_mask", "texture_energy", "highpass"]
-
-
-def _blur(img: np.ndarray, sigma: float) -> np.ndarray:
-    import cv2
-
-    return cv2.GaussianBlur(img, (0, 0), sigma, borderType=cv2.BORDER_REFLECT)
+__all__ = ["stale_mask", "error_map", "lowpass", "texture_energy", "highpass"]
 
 
 def stale_mask(original: np.ndarray, stylized: np.ndarray, *, sigma: float = 4.0,
@@ -55,14 +49,7 @@ def stale_mask(original: np.ndarray, stylized: np.ndarray, *, sigma: float = 4.0
     -------
     numpy.ndarray of bool, ``(H, W)``
     """
-    diff = np.abs(_blur(stylized, sigma) - _blur(original, sigma))
-    return diff.max(axis=2) > np.float32(threshold)
-
-
-def highpass(img: np.ndarray, sigma: float) -> np.ndarray:
-    """The luma of an RGB frame minus its Gaussian blur: the fine texture (the marks)."""
-    y = np.ascontiguousarray(img @ REC709, dtype=np.float32)
-    return y - _blur(y, sigma)
+    return error_map(original, stylized, sigma=sigma) > np.float32(threshold)
 
 
 def texture_energy(hp: np.ndarray) -> float:

@@ -6,6 +6,18 @@ The first frame of a shot is painted by the technique; every stroke's control po
 carried by the flow and its colour resampled from the frame; strokes that became occluded, left
 the frame or crowd their layer die; new strokes come from fresh paintings of the frame where
 content appeared or a hole opened (see :mod:`._stroke_video`).
+
+Fidelity
+    Carrying keeps a stroke's place and shape, which is right only while the content under it
+    is what the stroke was painted for.  Each frame, every carried stroke's colour (resampled
+    from the frame at its anchor, low-passed over time by ``color_smoothing`` where the method
+    has it) is compared with the frame along its whole path, low-passed by its brush
+    (:func:`~._stroke_video.path_errors`).  A stroke whose error has grown by more than
+    ``stale_threshold`` beyond its error at birth no longer depicts the frame -- an occluder's
+    stroke left over the background, a stroke stretched across a new edge -- and is retired
+    like an occluded one (at once, or fading out with fades); the hole it leaves is repainted
+    by the births.  Comparing with the error at birth makes the test fair to every painter:
+    a hatching line is far from the photo's colour from the start, a Hertzmann stroke close.
 """
 
 from __future__ import annotations
@@ -16,21 +28,27 @@ import numpy as np
 
 from ..errors import InputError
 from ..image import check_image, to_rgb
+from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchors, carry_strokes, fade_factor,
-                            fresh_keys, join_columns, median_spacing, pack_strokes, sample_colors,
-                            take_columns, thin_out, underpainting, unpack_strokes)
+                            fresh_keys, join_columns, median_spacing, pack_strokes, path_errors,
+                            path_lengths,
+                            sample_colors, take_columns, thin_out, underpainting, unpack_strokes)
 
 __all__ = ["CarriedPopulation"]
+
+_SIGMA = 2.0  # px: the low-pass under the fidelity tests (a brush's footprint, not its bristles)
 
 
 class CarriedPopulation:
     """The generic strategy for any stroke technique (see the module): the technique's own
     strokes carried by the flow, recoloured, thinned out and renewed from fresh paintings."""
 
-    def __init__(self, technique, params, options: StrokeMotionParams, fade_frames: int = 0):
+    def __init__(self, technique, params, options: StrokeMotionParams, fade_frames: int = 0,
+                 color_smoothing: float = 0.0):
         self.technique, self.params, self.options = technique, params, options
         self.fade_frames = int(fade_frames)
+        self.color_smoothing = float(color_smoothing)
         self.base = None
         self.shape = None
 
@@ -70,12 +88,19 @@ class CarriedPopulation:
             keep[sel] = thin_out(xy[sel], d, rng)
         s, xy, group = s.select(keep), xy[keep], group[keep]
         n = len(s)
+        # ink painters (pen and ink) draw every stroke in one colour that is not the image's:
+        # their strokes keep it instead of following the frame
+        self.ink = bool(n) and float(np.ptp(s.color, axis=0).max()) < 1e-3
         self.base = s
         self.cols = {"offset": s.color - self._samples(frame, xy, group), "group": group,
                      "age": np.full(n, max(self.fade_frames, 1), np.int64),
-                     "fade": np.full(n, -1, np.int64)}
+                     "fade": np.full(n, -1, np.int64), "err0": self._errors(frame, s, group),
+                     "extent0": self._extent(s)}
         self.next_id = int(s.id.max(initial=-1)) + 1
         self._recolor(frame, xy)
+        first = self._raster(self.base)
+        self.alpha_ref = first.alpha
+        self.err_ref = error_map(frame, first.image, sigma=_SIGMA)
 
     @staticmethod
     def _samples(frame, xy, group) -> np.ndarray:
@@ -87,15 +112,67 @@ class CarriedPopulation:
             out[sel] = sample_colors(underpainting(frame, 2.0 ** g), xy[sel])
         return out
 
-    def _recolor(self, frame, xy) -> None:
-        c = self._samples(frame, xy, self.cols["group"]) + self.cols["offset"]
-        self.base = self.base.replace(color=np.clip(c, 0.0, 1.0))
-        self.alpha = self._coverage(self.base.select(self.cols["fade"] < 0))
+    @staticmethod
+    def _errors(frame, strokes: StrokeSet, group) -> np.ndarray:
+        """Each stroke's colour against the frame along its path, low-passed by half its
+        brush (a stroke's own footprint, not its neighbourhood)."""
+        out = np.zeros(len(strokes))
+        for g in np.unique(group).tolist():
+            sel = np.flatnonzero(group == g)
+            out[sel] = path_errors(underpainting(frame, 0.5 * 2.0 ** g), strokes.select(sel))
+        return out
 
-    def _coverage(self, s: StrokeSet) -> np.ndarray:
+    @staticmethod
+    def _extent(strokes: StrokeSet) -> np.ndarray:
+        """Path length plus radius: what the stretch test compares with the birth's."""
+        return path_lengths(strokes) + strokes.radius
+
+    def _retired(self, frame) -> np.ndarray:
+        """Strokes that no longer depict the frame: colour drifted from the frame along the
+        path, or the path deformed by the flow (see the module's Fidelity)."""
+        o, c = self.options, self.cols
+        drift = self._errors(frame, self.base, c["group"]) - c["err0"] > o.stale_threshold
+        ratio = self._extent(self.base) / c["extent0"]
+        return drift | (ratio > o.max_stretch) | (ratio < 1.0 / o.max_stretch)
+
+    def _recolor(self, frame, xy, smooth: bool = False) -> None:
+        """Colours from the frame at the anchors *xy* (plus each stroke's offset at birth);
+        *smooth*: low-passed over time by ``color_smoothing``."""
+        if self.ink:
+            return
+        c = np.clip(self._samples(frame, xy, self.cols["group"]) + self.cols["offset"], 0, 1)
+        if smooth and self.color_smoothing > 0:
+            k = np.float32(1.0 - self.color_smoothing)
+            c = self.base.color + k * (c - self.base.color)
+        self.base = self.base.replace(color=c.astype(np.float32))
+
+    @staticmethod
+    def _thinner(alpha: np.ndarray, before: np.ndarray, fresh: np.ndarray) -> np.ndarray:
+        """Where the carried paint now covers less than half of what it covered on the last
+        frame (carried here) and a fresh painting covers something, all low-passed: a hole in
+        a painting, or hatching gone sparse -- line art never covers every pixel, so pixel
+        coverage alone would call everything a hole."""
+        a = lowpass(alpha, _SIGMA)
+        return (a < 0.5 * lowpass(before, _SIGMA)) & (lowpass(fresh, _SIGMA) > 0.05)
+
+    @staticmethod
+    def _share_on(strokes: StrokeSet, mask: np.ndarray) -> np.ndarray:
+        """``(n,)`` share of each stroke's control points that lie on *mask*."""
+        if not len(strokes):
+            return np.zeros(0)
+        h, w = mask.shape
+        p = strokes.points
+        ix = np.clip(np.rint(p[:, 0]).astype(np.intp), 0, w - 1)
+        iy = np.clip(np.rint(p[:, 1]).astype(np.intp), 0, h - 1)
+        on = mask[iy, ix].astype(np.float64)
+        return np.add.reduceat(on, strokes.offsets[:-1]) / np.diff(strokes.offsets)
+
+    @staticmethod
+    def _raster(s: StrokeSet):
+        """The strokes' flat colours and coverage (no paint texture)."""
         from ..strokes.render import rasterize
 
-        return rasterize(s, brush_texture=False, alpha=True).alpha
+        return rasterize(s, brush_texture=False, alpha=True)
 
     def advance(self, frame, motion, rng, seed) -> None:
         from .motion import warp
@@ -104,28 +181,47 @@ class CarriedPopulation:
         h, w = self.shape
         inside = (xy[:, 0] >= 0) & (xy[:, 0] <= w - 1) & (xy[:, 1] >= 0) & (xy[:, 1] <= h - 1)
         cols = self.cols
-        dying = ~vis
+        self.base = s
+        self._recolor(frame, xy, smooth=True)  # the colour follows the frame under the stroke
+        dying = ~vis | ~inside | self._retired(frame)  # occluded, or no longer depicting it
         for row, g in enumerate(self.layers["group"].tolist()):
-            sel = np.flatnonzero((cols["group"] == g) & (cols["fade"] < 0) & vis)
+            sel = np.flatnonzero((cols["group"] == g) & (cols["fade"] < 0) & ~dying)
             d = self.options.min_distance * self.layers["spacing"][row]
             dying[sel[~thin_out(xy[sel], d, rng)]] = True
+        # Where the carried painting shows the frame worse than it did when it was painted
+        # (its error map, carried by the flow like the strokes) and a fresh painting of this
+        # frame shows it better -- detail of content that was occluded, hatching that piled
+        # up -- the carried strokes are replaced by the fresh ones.  Where coverage fell
+        # (holes, retired strokes) and where content appeared, fresh strokes are added.
+        # Judging against the painting's own past keeps a static shot static: a fresh
+        # painting is always different, never better where nothing changed.
+        alive = (cols["fade"] < 0) & ~dying
+        now = self._raster(self.base.select(alive))
+        fresh = self._paint(frame, seed)
+        ref = self._raster(fresh)
+        lo = lowpass(frame, _SIGMA)
+        err_now = error_map(frame, now.image, sigma=_SIGMA, lowpassed=lo)
+        err_fresh = error_map(frame, ref.image, sigma=_SIGMA, lowpassed=lo)
+        err_then = warp(self.err_ref, motion.backward)
+        margin = self.options.stale_threshold
+        replace = (err_now - err_then > margin) & (err_now - err_fresh > margin) & motion.valid
+        dying |= alive & (self._share_on(self.base, replace) > 0.25)
         drop = age_and_fade(cols, dying, self.fade_frames) | ~inside
         keep = ~drop
-        self.base, xy, self.cols = s.select(keep), xy[keep], take_columns(cols, keep)
-        alive = self.cols["fade"] < 0
-        now = self._coverage(self.base.select(alive))
-        before = warp(self.alpha, motion.backward)
-        need = ~motion.valid | ((before >= 0.5) & (now < 0.5))
+        self.base, xy, self.cols = self.base.select(keep), xy[keep], take_columns(cols, keep)
+        holes = self._thinner(now.alpha, warp(self.alpha_ref, motion.backward), ref.alpha)
+        need = ~motion.valid | holes | replace
+        self.err_ref = np.where(need, err_fresh, np.minimum(err_then, err_now)).astype(np.float32)
+        self.alpha_ref = now.alpha
         if need.any():
-            self._births(frame, rng, seed, need, xy, alive)
-            xy = anchors(self.base)
-        self._recolor(frame, xy)
+            self._births(frame, rng, fresh, need, xy, self.cols["fade"] < 0)
 
-    def _births(self, frame, rng, seed, need, xy, alive) -> None:
+    def _births(self, frame, rng, fresh, need, xy, alive) -> None:
+        """Strokes of the *fresh* painting anchored in (within their radius of) *need* and
+        with no living stroke of their layer nearby join the painting."""
         import cv2
         from scipy.spatial import cKDTree
 
-        fresh = self._paint(frame, seed)
         if not len(fresh):
             return
         dist = cv2.distanceTransform((~need).astype(np.uint8), cv2.DIST_L2, 3)
@@ -154,8 +250,10 @@ class CarriedPopulation:
         born = born.replace(id=self.next_id + np.arange(m), order=order[idx])
         self.next_id += m
         self.base = StrokeSet.concatenate([self.base, born])
-        new = {"offset": born.color - self._samples(frame, fxy[idx], fgroup[idx]), "group": fgroup[idx],
-               "age": np.zeros(m, np.int64), "fade": np.full(m, -1, np.int64)}
+        new = {"offset": born.color - self._samples(frame, fxy[idx], fgroup[idx]),
+               "group": fgroup[idx], "age": np.zeros(m, np.int64),
+               "fade": np.full(m, -1, np.int64), "err0": self._errors(frame, born, fgroup[idx]),
+               "extent0": self._extent(born)}
         self.cols = join_columns(self.cols, new)
 
     def current(self) -> StrokeSet:
@@ -171,12 +269,14 @@ class CarriedPopulation:
         return to_rgb(check_image(out, name=f"render of '{self.technique.name}'"))
 
     def pack(self) -> dict[str, Any]:
-        return {"strokes": pack_strokes(self.base), "cols": dict(self.cols),
-                "layers": dict(self.layers), "next_id": self.next_id, "alpha": self.alpha}
+        return {"strokes": pack_strokes(self.base), "cols": dict(self.cols), "ink": self.ink,
+                "err_ref": self.err_ref, "alpha_ref": self.alpha_ref,
+                "layers": dict(self.layers), "next_id": self.next_id}
 
     def unpack(self, d) -> None:
         self.base = unpack_strokes(d["strokes"])
         self.shape = self.base.shape
         self.cols = {k: np.array(v) for k, v in d["cols"].items()}
         self.layers = {k: np.array(v) for k, v in d["layers"].items()}
-        self.next_id, self.alpha = int(d["next_id"]), np.array(d["alpha"])
+        self.next_id, self.ink = int(d["next_id"]), bool(d["ink"])
+        self.err_ref, self.alpha_ref = np.array(d["err_ref"]), np.array(d["alpha_ref"])

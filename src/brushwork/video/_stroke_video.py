@@ -44,7 +44,7 @@ from ..strokes.model import StrokeSet
 from .temporal import frame_seed
 
 __all__ = ["StrokeMotionParams", "StrokeVideo", "anchors", "carry_strokes",
-           "sample_colors", "recolor", "thin_out", "fill_in", "big_triangles", "Triangulation",
+           "sample_colors", "recolor", "path_errors", "path_lengths", "thin_out", "fill_in", "big_triangles", "Triangulation",
            "underpainting",
            "fresh_keys", "rng_state", "rng_from_state", "pack_strokes", "unpack_strokes",
            "median_spacing", "take_columns", "join_columns"]
@@ -65,6 +65,15 @@ class StrokeMotionParams(Params):
                               "triangles further).", ge=1, le=32)
     underpaint: bool = param(True, "Paint over the frame blurred by the stroke spacing (so a "
                              "gap between strokes shows the content, not a flat colour).")
+    stale_threshold: float = param(
+        0.12, "Fidelity: a carried stroke whose colour has drifted this far from the frame under "
+        "its path (largest channel difference of the frame low-passed by the brush, beyond the "
+        "stroke's own difference at birth) no longer depicts the frame: it is retired and the "
+        "place repainted.", ge=0.02, le=1.0)
+    max_stretch: float = param(
+        1.5, "Fidelity: a carried stroke whose path the flow has stretched or squeezed by more "
+        "than this factor (path length plus radius, against its birth's) is retired and the "
+        "place repainted.", ge=1.05, le=10.0)
 
 
 # --------------------------------------------------------------------------- general functions
@@ -106,6 +115,33 @@ def recolor(strokes: StrokeSet, frame: np.ndarray, offset=None, xy=None) -> Stro
     return strokes.replace(color=np.clip(c, 0.0, 1.0))
 
 
+def path_errors(lowpass: np.ndarray, strokes: StrokeSet) -> np.ndarray:
+    """``(n,)`` how far each stroke's colour is from *lowpass* (an RGB frame low-passed at the
+    strokes' scale) along its path: the mean over its control points of the largest channel
+    difference."""
+    if not len(strokes):
+        return np.zeros(0)
+    pts = strokes.points
+    c = sample_colors(lowpass, pts)
+    counts = np.diff(strokes.offsets)
+    own = np.repeat(strokes.color, counts, axis=0)
+    err = np.abs(c - own).max(axis=1).astype(np.float64)
+    return np.add.reduceat(err, strokes.offsets[:-1]) / counts
+
+
+def path_lengths(strokes: StrokeSet) -> np.ndarray:
+    """``(n,)`` length of each stroke's control polygon, in pixels (0 for a dab)."""
+    if not len(strokes):
+        return np.zeros(0)
+    seg = np.hypot(*np.diff(strokes.points.astype(np.float64), axis=0).T)
+    first = np.zeros(len(strokes.points), bool)
+    first[strokes.offsets[:-1]] = True
+    seg = np.where(first[1:], 0.0, seg)  # no segment from one stroke's end to the next's start
+    total = np.concatenate([[0.0], np.cumsum(seg)])
+    ends = strokes.offsets[1:] - 1
+    return total[ends] - total[strokes.offsets[:-1]]
+
+
 def median_spacing(xy: np.ndarray) -> float:
     """Median distance from each point to its nearest neighbour (1 for fewer than 2 points)."""
     from scipy.spatial import cKDTree
@@ -124,7 +160,9 @@ def thin_out(xy: np.ndarray, distance: float, rng) -> np.ndarray:
     keep = np.ones(len(xy), bool)
     if len(xy) < 2:
         return keep
-    pairs = cKDTree(xy).query_pairs(distance, output_type="ndarray")
+    # a hair under the distance: positions stored as float32 must not turn a birth placed at
+    # exactly the distance into a death on the next frame
+    pairs = cKDTree(xy).query_pairs(distance * (1.0 - 1e-5), output_type="ndarray")
     if not len(pairs):
         return keep
     rank = rng.permutation(len(xy))

@@ -19,13 +19,18 @@ Orientation
     near, the painter's interpolated field is the target.  The stroke's angle then moves towards
     the target by ``1 - orientation_smoothing`` of the difference per frame (a first-order
     low-pass; a new stroke starts on its target).
+Colour
+    A stroke's colour is the frame's under its centre (with the painter's perturbations), and
+    follows it through a first-order low-pass (``color_smoothing``), so slow lighting changes
+    are followed and codec noise is not.
 Length
     Each half of a stroke grows from its centre until it is clipped at an edge of the current
     frame (Litwinowicz's test) and the half-lengths are low-passed the same way
     (``length_smoothing``).
 Layers
-    ``layers`` layers painted coarse to fine: layer l of L has strokes ``2^(L-1-l)`` times the
-    painter's size and spacing; the finer layers hold strokes only on strong edges (a detail
+    ``layers`` layers painted coarse to fine: layer l has strokes ``2^-l`` times the painter's
+    size and spacing (the first is the painter's own, so the look is the painter's and what a
+    per-frame painting shows); the finer layers hold strokes only on strong edges (a detail
     stroke dies, fading, when its edge falls below half the threshold).
 
 For the ``litwinowicz`` painter the strokes are regrown every frame as above; any other stroke
@@ -71,6 +76,9 @@ class HaysEssaParams(StrokeMotionParams):
                                          le=0.95)
     length_smoothing: float = param(0.5, "Share of the previous half-lengths kept each frame.",
                                     ge=0.0, le=0.95)
+    color_smoothing: float = param(0.3, "Share of the previous colour kept each frame (the "
+                                   "colour follows the frame under the stroke, low-passed).",
+                                   ge=0.0, le=0.95)
     strong_threshold: float = param(0.04, "Gradient magnitude from which a stroke is strong "
                                     "(its edge direction guides the others; detail layers live "
                                     "there), in intensity per pixel.", ge=0.0, le=1.0)
@@ -95,8 +103,9 @@ class HaysEssaPopulation(GrownPopulation):
     """Litwinowicz-grown strokes in layers, with RBF orientation and smoothed attributes."""
 
     def __init__(self, params: LitwinowiczParams, options: HaysEssaParams):
-        scales = [2.0 ** (options.layers - 1 - k) for k in range(options.layers)]
-        super().__init__(params, options, scales, fade_frames=options.fade_frames)
+        scales = [2.0 ** -k for k in range(options.layers)]
+        super().__init__(params, options, scales, fade_frames=options.fade_frames,
+                         color_smoothing=options.color_smoothing)
 
     def allowed(self, layer, fields, xy, living=False):
         if layer == 0:
@@ -106,7 +115,7 @@ class HaysEssaPopulation(GrownPopulation):
 
     def extra_columns(self, m):
         return {"theta": np.zeros(m), "tneg": np.zeros(m, np.float32),
-                "tpos": np.zeros(m, np.float32)}
+                "tpos": np.zeros(m, np.float32), "rgb": np.zeros((m, 3), np.float32)}
 
     def target_angles(self, fields, xy) -> np.ndarray:
         """The RBF-interpolated orientation (radians, period pi) at the stroke centres *xy*."""
@@ -161,4 +170,5 @@ class HaysEssa(StrokeVideo):
         if isinstance(self.params, LitwinowiczParams):
             return HaysEssaPopulation(self.params, self.options)
         return CarriedPopulation(self.technique, self.params, self.options,
-                                 fade_frames=self.options.fade_frames)
+                                 fade_frames=self.options.fade_frames,
+                                 color_smoothing=self.options.color_smoothing)

@@ -72,10 +72,11 @@ class GrownPopulation:
     """
 
     def __init__(self, params: LitwinowiczParams, options: StrokeMotionParams, scales=(1.0,),
-                 fade_frames: int = 0):
+                 fade_frames: int = 0, color_smoothing: float = 0.0):
         self.p, self.options = params, options
         self.scales = tuple(float(s) for s in scales)
         self.fade_frames = int(fade_frames)
+        self.color_smoothing = float(color_smoothing)
         self.shape = None
         self.cur = None
 
@@ -130,6 +131,8 @@ class GrownPopulation:
             sp = self._spacing(layer)
             xy = np.stack(seed_grid(self.shape, sp, self.p.jitter, rng), axis=1)
             xy = xy.astype(np.float32).astype(np.float64)
+            h, w = self.shape  # a jittered grid may reach past the last pixel: such a centre
+            xy = xy[(xy[:, 0] <= w - 1) & (xy[:, 1] <= h - 1) & (xy >= 0).all(axis=1)]  # dies
             xy = xy[self.allowed(layer, fields, xy)]
             xy = xy[thin_out(xy, self.options.min_distance * sp, rng)]
             xy = np.concatenate([xy, self._births(rng, fields, xy, layer, 1000)])
@@ -174,6 +177,10 @@ class GrownPopulation:
         points, offsets = self.geometry(fields, c, fresh)
         x, y = c["x"].astype(np.float64), c["y"].astype(np.float64)
         color = stroke_colors(fields, x, y, c["dcol"], c["dint"])
+        if "rgb" in c:  # low-passed over time; a new stroke starts on its own colour
+            k = np.float32(1.0 - self.color_smoothing)
+            color = np.where(fresh[:, None], color, c["rgb"] + k * (color - c["rgb"]))
+            c["rgb"] = color = color.astype(np.float32)
         opacity = self.p.opacity * fade_factor(c["age"], c["fade"], self.fade_frames)
         curved = self.p.curved and type(self).geometry is GrownPopulation.geometry
         curve = CURVES.index("catmull-rom" if curved else "polyline")
@@ -182,10 +189,20 @@ class GrownPopulation:
                              meta={"technique": "litwinowicz"})
 
     def render(self, frame, seed) -> np.ndarray:
-        from ..strokes.render import render_strokes
+        from ..strokes.render import rasterize, render_strokes
 
         canvas = underpainting(frame, self.p.spacing) if self.options.underpaint else \
             tuple(float(v) for v in frame.reshape(-1, 3).mean(axis=0))
+        if self.fade_frames > 0:
+            # Fading strokes fade over paint, not over the blurred underpainting: the settled
+            # strokes of the first layer (not fading in or out) are laid first as a flat base
+            # coat, so a stroke fading out reveals its neighbours' paint and one fading in
+            # appears on it (else every fade washes the frame out towards the blur).
+            c = self.cols
+            settled = (c["layer"] == 0) & (c["fade"] < 0) & (c["age"] >= self.fade_frames)
+            if settled.any():
+                canvas = rasterize(self.cur.select(np.flatnonzero(settled)), self.p,
+                                   canvas=canvas, seed=seed, brush_texture=False).image
         return render_strokes(self.cur, self.p, canvas=canvas, seed=seed)
 
     def current(self) -> StrokeSet:
