@@ -1,0 +1,60 @@
+"""The same request gives the same MP4, byte for byte: twice in a row and twice at once, for
+every temporal method (the seed defaults to 0 for video; x264 is repeatable at sizes that are
+multiples of 16, see brushwork.video.driver's Repeatability)."""
+
+from __future__ import annotations
+
+import hashlib
+import multiprocessing
+from concurrent.futures import ProcessPoolExecutor
+
+import cv2
+import pytest
+
+from brushwork.io.video import VideoReader, VideoWriter
+from brushwork.request import RenderRequest
+from brushwork.video.driver import render
+from brushwork.video.temporal import temporal_methods
+from helpers import clip
+
+SPECS = {"image": "abstraction:toon", "strokes": "litwinowicz"}
+CASES = [(name, SPECS[kind]) for name, m in sorted(temporal_methods().items())
+         for kind in m.kinds]
+
+
+@pytest.fixture(scope="module")
+def source(tmp_path_factory):
+    path = tmp_path_factory.mktemp("clips") / "in.mp4"
+    with VideoReader(clip("bigbuckbunny.mp4"), start=40, stop=48) as r, \
+            VideoWriter(path, fps=r.fps, audio_from=r) as w:
+        for f in r:
+            w.write(cv2.resize(f, (128, 80), interpolation=cv2.INTER_AREA))
+    return path
+
+
+def _render(spec: str, temporal: str, src: str, out: str) -> str:
+    request = RenderRequest.build(spec, video={"temporal": temporal,
+                                               "driver": {"chunk_frames": 3}})
+    render(request, src, out)
+    with open(out, "rb") as f:
+        return hashlib.sha256(f.read()).hexdigest()
+
+
+def test_every_case_is_covered():
+    assert {name for name, _ in CASES} == set(temporal_methods())
+
+
+@pytest.mark.parametrize("temporal, spec", CASES)
+def test_the_same_request_gives_the_same_bytes(source, tmp_path, temporal, spec):
+    first = _render(spec, temporal, str(source), str(tmp_path / "a.mp4"))
+    assert _render(spec, temporal, str(source), str(tmp_path / "b.mp4")) == first
+
+
+def test_two_renders_at_once_give_the_same_bytes(source, tmp_path):
+    ctx = multiprocessing.get_context("spawn")
+    with ProcessPoolExecutor(2, mp_context=ctx) as pool:
+        digests = list(pool.map(_render, ["litwinowicz", "litwinowicz"],
+                                ["hays-essa", "hays-essa"], [str(source)] * 2,
+                                [str(tmp_path / "x.mp4"), str(tmp_path / "y.mp4")]))
+    assert digests[0] == digests[1]
+    assert _render("litwinowicz", "hays-essa", str(source), str(tmp_path / "z.mp4")) == digests[0]
