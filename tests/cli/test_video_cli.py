@@ -112,7 +112,12 @@ def test_coherence_against_a_per_frame_baseline_and_across_a_cut(video, tmp_path
     per, blend, report = tmp_path / "per.mp4", tmp_path / "blend.mp4", tmp_path / "r.json"
     assert run("run", "abstraction", joined, per, "--temporal", "per-frame").returncode == 0
     assert run("run", "abstraction", joined, blend, "--report", report).returncode == 0
-    assert json.loads(report.read_text())["resets"] == [0, 12]
+    rep = json.loads(report.read_text())
+    assert rep["resets"] == [0, 12] and rep["cuts"] == [{"frame": 12, "time": 0.48}]
+    assert [(s["start"], s["stop"], s["start_time"]) for s in rep["shots"]] == [
+        (0, 12, 0.0), (12, 24, 0.48)]
+    assert all(s["seconds"] > 0 for s in rep["shots"])
+    assert rep["request"]["video"]["temporal"] == "flow-blend"
     r = run("coherence", joined, blend, "--baseline", per)
     assert r.returncode == 0, r.stderr
     for text in ("stale share", "texture energy", "x baseline", "scene cuts (pairs left out): 12"):

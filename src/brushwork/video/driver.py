@@ -47,7 +47,10 @@ Repeatability
     encoder is repeatable: FFmpeg's x264 here was for frame sizes that are multiples of 16
     (24 of 24 renders of a 256 x 144 clip gave one file) but not always otherwise (2 of 24
     renders of a 240 x 136 clip differed in one chunk from identical frames, as if x264 read
-    uninitialized padding; also with one encoder thread).
+    uninitialized padding; also with one encoder thread).  The seed of a video request
+    defaults to 0, so the same request gives the same file (tests/video/test_repeatability).
+    Another ``chunk_frames`` changes the encoding (each chunk starts with a keyframe), not the
+    painted frames.
 
 Progress goes through :func:`brushwork.progress.report`: the cut pass as "finding cuts", then
 frames done / total with frames per second and time left in the label; reports of the
@@ -166,6 +169,9 @@ class RenderResult:
         ``seconds``.
     request : dict
         The render request's canonical dump.
+    shot_seconds : dict of int to float
+        Wall seconds this call spent on each shot it rendered (shots taken from the job
+        folder are absent).
     """
 
     output: Path
@@ -177,12 +183,32 @@ class RenderResult:
     seconds: float = 0.0
     timings: dict[str, float] = field(default_factory=dict)
     request: dict = field(default_factory=dict)
+    shot_seconds: dict[int, float] = field(default_factory=dict)
+
+    @property
+    def cuts(self) -> list[int]:
+        """Frames (counted from the range's start) where a scene cut starts a shot."""
+        return self.resets[1:]
+
+    def shots(self) -> list[dict[str, Any]]:
+        """Each shot: ``index``, ``start``, ``stop`` (range frames), ``start_time`` (seconds
+        into the range), ``frames`` and ``seconds`` (this call's time on it, or None)."""
+        bounds = self.resets + [self.frames]
+        fps = float(self.fps)
+        return [{"index": i, "start": a, "stop": b, "frames": b - a,
+                 "start_time": round(a / fps, 3),
+                 "seconds": None if i not in self.shot_seconds else
+                 round(self.shot_seconds[i], 3)}
+                for i, (a, b) in enumerate(zip(bounds, bounds[1:]))]
 
     def report(self) -> dict[str, Any]:
         """The render report: JSON values."""
+        fps = float(self.fps)
         return {"output": str(self.output), "frames": self.frames, "fps": str(self.fps),
-                "temporal": self.temporal, "shots": len(self.resets), "resets": self.resets,
-                "resumed_frames": self.resumed_frames, "seconds": round(self.seconds, 3),
+                "temporal": self.temporal, "resets": self.resets,
+                "cuts": [{"frame": c, "time": round(c / fps, 3)} for c in self.cuts],
+                "shots": self.shots(), "resumed_frames": self.resumed_frames,
+                "seconds": round(self.seconds, 3),
                 "timings": {k: round(v, 3) for k, v in self.timings.items()},
                 "request": self.request}
 
@@ -445,7 +471,8 @@ def render(request: RenderRequest, input, output, *, job_dir=None, resume: bool 
                 log.info("resuming after frame %d (%d frames done)", p.range_start + prefix - 1,
                          resumed)
             job.share()
-            _render_shots(p, job, p.shots, stylizer, timings, _Counter(resumed, p.frames))
+            counter = _Counter(resumed, p.frames)
+            _render_shots(p, job, p.shots, stylizer, timings, counter)
         except BaseException:
             job.close()
             if job.records():
@@ -456,6 +483,7 @@ def render(request: RenderRequest, input, output, *, job_dir=None, resume: bool 
         result = assemble(p)
     timings["assemble"] = result.timings["assemble"]
     result.timings, result.resumed_frames = timings, resumed
+    result.shot_seconds = counter.shot_seconds
     result.seconds = time.perf_counter() - t_call
     return result
 
@@ -524,6 +552,7 @@ class _Counter:
 
     def __init__(self, done: int, total: int):
         self.done, self.total, self.mine, self.t0 = done, total, 0, time.perf_counter()
+        self.shot_seconds: dict[int, float] = {}
 
     def tick(self, label: str) -> None:
         from ..progress import report
@@ -597,6 +626,7 @@ def _segment(plan, job, items, reader, begin, custom, timings, counter) -> None:
             shot, (index, c_start, c_stop) = chunks[n]
             if writer is None:
                 if c_start == shot.start or n == 0:
+                    shot_t0 = time.perf_counter()
                     job.lock_shot(shot.index)
                     job.clear_chunks([c[0] for c in shot.chunks[shot.chunks.index(
                         (index, c_start, c_stop)):]])
@@ -623,6 +653,7 @@ def _segment(plan, job, items, reader, begin, custom, timings, counter) -> None:
                 _commit(job, w, shot, index, c_start, c_stop, stylizer, prev, resets, timings)
                 if c_stop == shot.stop:
                     job.unlock_shot(shot.index)
+                    counter.shot_seconds[shot.index] = time.perf_counter() - shot_t0
                 n += 1
         if n != len(chunks):
             raise InputError(f"cannot read {plan.input!r}: it ended after frame "
