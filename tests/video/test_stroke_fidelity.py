@@ -83,3 +83,18 @@ def test_stroke_colours_follow_a_slow_lighting_change():
         for f, o in zip(frames[-3:], out[-3:]):
             assert abs(float(o.mean()) - float(f.mean())) < 0.04, technique
         assert float(out[-1].mean()) < float(out[0].mean()) - 0.1
+
+
+def test_fresh_paintings_are_made_only_around_what_needs_them():
+    from brushwork.video._carried import _boxes
+
+    mask = np.zeros((100, 200), bool)
+    assert _boxes(mask, 8) == []
+    mask[10:20, 0:6] = True          # a strip coming in at the left border
+    mask[50:60, 100:110] = True      # a hole in the middle
+    mask[54:58, 112:114] = True      # close to it: merged once grown
+    boxes = sorted(_boxes(mask, 8))
+    assert boxes == [(2, 0, 28, 14), (42, 92, 68, 122)]
+    assert all(mask[y0:y1, x0:x1].any() for y0, x0, y1, x1 in boxes)
+    mask[:, :150] = True             # most of the frame: painted whole
+    assert _boxes(mask, 8) == [(0, 0, 100, 200)]

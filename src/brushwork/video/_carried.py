@@ -147,13 +147,12 @@ class CarriedPopulation:
         self.base = self.base.replace(color=c.astype(np.float32))
 
     @staticmethod
-    def _thinner(alpha: np.ndarray, before: np.ndarray, fresh: np.ndarray) -> np.ndarray:
+    def _thinner(alpha: np.ndarray, before: np.ndarray) -> np.ndarray:
         """Where the carried paint now covers less than half of what it covered on the last
-        frame (carried here) and a fresh painting covers something, all low-passed: a hole in
-        a painting, or hatching gone sparse -- line art never covers every pixel, so pixel
-        coverage alone would call everything a hole."""
-        a = lowpass(alpha, _SIGMA)
-        return (a < 0.5 * lowpass(before, _SIGMA)) & (lowpass(fresh, _SIGMA) > 0.05)
+        frame (carried here), both low-passed: a hole in a painting, or hatching gone sparse
+        (line art never covers every pixel, so bare paper between lines is no hole)."""
+        b = lowpass(before, _SIGMA)
+        return (lowpass(alpha, _SIGMA) < 0.5 * b) & (b > 0.05)
 
     @staticmethod
     def _share_on(strokes: StrokeSet, mask: np.ndarray) -> np.ndarray:
@@ -197,24 +196,47 @@ class CarriedPopulation:
         # painting is always different, never better where nothing changed.
         alive = (cols["fade"] < 0) & ~dying
         now = self._raster(self.base.select(alive))
-        fresh = self._paint(frame, seed)
-        ref = self._raster(fresh)
         lo = lowpass(frame, _SIGMA)
         err_now = error_map(frame, now.image, sigma=_SIGMA, lowpassed=lo)
-        err_fresh = error_map(frame, ref.image, sigma=_SIGMA, lowpassed=lo)
         err_then = warp(self.err_ref, motion.backward)
         margin = self.options.stale_threshold
-        replace = (err_now - err_then > margin) & (err_now - err_fresh > margin) & motion.valid
+        worse = (err_now - err_then > margin) & motion.valid
+        holes = self._thinner(now.alpha, warp(self.alpha_ref, motion.backward))
+        # the fresh painting is made only around what may need it (painting costs as much as
+        # a per-frame render; a pan needs a strip at a border)
+        fresh, err_fresh = self._fresh(frame, seed, ~motion.valid | holes | worse)
+        replace = worse & (err_now - err_fresh > margin)
         dying |= alive & (self._share_on(self.base, replace) > 0.25)
         drop = age_and_fade(cols, dying, self.fade_frames) | ~inside
         keep = ~drop
         self.base, xy, self.cols = self.base.select(keep), xy[keep], take_columns(cols, keep)
-        holes = self._thinner(now.alpha, warp(self.alpha_ref, motion.backward), ref.alpha)
         need = ~motion.valid | holes | replace
-        self.err_ref = np.where(need, err_fresh, np.minimum(err_then, err_now)).astype(np.float32)
+        self.err_ref = np.where(need, np.minimum(err_fresh, err_now),
+                                np.minimum(err_then, err_now)).astype(np.float32)
         self.alpha_ref = now.alpha
         if need.any():
             self._births(frame, rng, fresh, need, xy, self.cols["fade"] < 0)
+
+    def _fresh(self, frame, seed, where: np.ndarray):
+        """A fresh painting of the frame around *where* (boxes around its blobs, grown by
+        twice the largest brush, merged; the whole frame when they cover most of it), and its
+        error map there (infinite elsewhere): ``(StrokeSet on the full canvas, (H, W))``."""
+        h, w = self.shape
+        err = np.full((h, w), np.inf, np.float32)
+        boxes = _boxes(where, int(4 * 2.0 ** max(self.layers["group"].max(initial=0), 0)) + 4)
+        parts = []
+        for k, (y0, x0, y1, x1) in enumerate(boxes):
+            crop = np.ascontiguousarray(frame[y0:y1, x0:x1])
+            s = self._paint(crop, seed + k)
+            if len(s):
+                r = self._raster(s)
+                err[y0:y1, x0:x1] = error_map(crop, r.image, sigma=_SIGMA)
+                parts.append(StrokeSet(s.points + np.float32((x0, y0)), s.offsets, s.radius,
+                                       s.color, s.opacity, shape=(h, w), order=s.order,
+                                       id=s.id, curve=s.curve, background=s.background))
+        if not parts:
+            return None, err
+        return StrokeSet.concatenate(parts, renumber=True), err
 
     def _births(self, frame, rng, fresh, need, xy, alive) -> None:
         """Strokes of the *fresh* painting anchored in (within their radius of) *need* and
@@ -222,7 +244,7 @@ class CarriedPopulation:
         import cv2
         from scipy.spatial import cKDTree
 
-        if not len(fresh):
+        if fresh is None or not len(fresh):
             return
         dist = cv2.distanceTransform((~need).astype(np.uint8), cv2.DIST_L2, 3)
         fxy = anchors(fresh)
@@ -280,3 +302,33 @@ class CarriedPopulation:
         self.layers = {k: np.array(v) for k, v in d["layers"].items()}
         self.next_id, self.ink = int(d["next_id"]), bool(d["ink"])
         self.err_ref, self.alpha_ref = np.array(d["err_ref"]), np.array(d["alpha_ref"])
+
+
+def _boxes(mask: np.ndarray, grow: int, whole: float = 0.6) -> list[tuple[int, int, int, int]]:
+    """``(y0, x0, y1, x1)`` boxes covering the blobs of *mask*, each grown by *grow* pixels,
+    overlapping ones merged; the whole frame when they cover more than *whole* of it."""
+    import cv2
+
+    h, w = mask.shape
+    if not mask.any():
+        return []
+    n, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
+    boxes = [[max(y - grow, 0), max(x - grow, 0), min(y + bh + grow, h), min(x + bw + grow, w)]
+             for x, y, bw, bh, _ in stats[1:].tolist()]
+    merged = True
+    while merged:  # union of overlapping boxes until none overlap
+        merged = False
+        out: list[list[int]] = []
+        for b in boxes:
+            for o in out:
+                if b[0] < o[2] and o[0] < b[2] and b[1] < o[3] and o[1] < b[3]:
+                    o[:] = [min(o[0], b[0]), min(o[1], b[1]), max(o[2], b[2]), max(o[3], b[3])]
+                    merged = True
+                    break
+            else:
+                out.append(b)
+        boxes = out
+    if sum((b[2] - b[0]) * (b[3] - b[1]) for b in boxes) > whole * h * w:
+        return [(0, 0, h, w)]
+    return [tuple(b) for b in boxes]
+
