@@ -139,3 +139,16 @@ def test_every_temporal_method_renders_a_shot_alone_as_in_sequence(three_shots, 
     alone = [read_image(f) for c in chunks for f in sorted(c.iterdir())]
     assert len(alone) == 9
     assert all(np.array_equal(a, b) for a, b in zip(alone, whole[9:18]))
+
+
+def test_per_shot_coherence_goes_into_the_report(three_shots, tmp_path):
+    request = RenderRequest.build("abstraction:toon", **REQUEST)
+    res = render(request, three_shots, target(tmp_path, "o"), coherence=True)
+    shots = res.report()["shots"]
+    assert [s["index"] for s in shots] == [0, 1, 2]
+    for s in shots:
+        c = s["coherence"]
+        assert c["frames"] == 9 and c["cuts"] == [] and c["warping_error"] >= 0
+        assert 0 <= c["stale_share"] <= 1 and "per_pair" not in c
+    assert res.timings["coherence"] > 0
+    assert "coherence" not in render(request, three_shots, target(tmp_path, "p")).shots()[0]

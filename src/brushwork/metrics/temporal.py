@@ -140,6 +140,12 @@ class Coherence:
     texture_energy: float = 0.0
     cuts: tuple[int, ...] = ()
 
+    def summary(self) -> dict:
+        """The figures without the per-pair list, rounded (for reports)."""
+        d = self.as_dict()
+        d.pop("per_pair")
+        return {k: (round(v, 6) if isinstance(v, float) else v) for k, v in d.items()}
+
     def as_dict(self) -> dict:
         """Plain values for JSON."""
         d = asdict(self)
@@ -277,6 +283,11 @@ class CoherenceMeter:
             ds = (hp - hp0)[moving].astype(np.float64)
             self._e_move += float(np.dot(dm, dm))
             self._e_static += float(np.dot(ds, ds))
+
+    @property
+    def frames(self) -> int:
+        """Frames taken so far."""
+        return self._frames
 
     def result_cuts(self) -> tuple[int, ...]:
         """The cuts found (or given) so far."""

@@ -172,6 +172,9 @@ class RenderResult:
     shot_seconds : dict of int to float
         Wall seconds this call spent on each shot it rendered (shots taken from the job
         folder are absent).
+    shot_metrics : dict of int to dict
+        With ``render(coherence=True)``: each rendered shot's coherence and fidelity
+        (:meth:`~brushwork.metrics.temporal.Coherence.summary`).
     """
 
     output: Path
@@ -184,6 +187,7 @@ class RenderResult:
     timings: dict[str, float] = field(default_factory=dict)
     request: dict = field(default_factory=dict)
     shot_seconds: dict[int, float] = field(default_factory=dict)
+    shot_metrics: dict[int, dict] = field(default_factory=dict)
 
     @property
     def cuts(self) -> list[int]:
@@ -198,7 +202,8 @@ class RenderResult:
         return [{"index": i, "start": a, "stop": b, "frames": b - a,
                  "start_time": round(a / fps, 3),
                  "seconds": None if i not in self.shot_seconds else
-                 round(self.shot_seconds[i], 3)}
+                 round(self.shot_seconds[i], 3),
+                 **({"coherence": self.shot_metrics[i]} if i in self.shot_metrics else {})}
                 for i, (a, b) in enumerate(zip(bounds, bounds[1:]))]
 
     def report(self) -> dict[str, Any]:
@@ -427,13 +432,16 @@ def assemble(plan: Plan, *, keep_job: bool = False) -> RenderResult:
 
 
 def render(request: RenderRequest, input, output, *, job_dir=None, resume: bool = False,
-           progress=None, stylizer: Stylizer | None = None) -> RenderResult:
+           progress=None, stylizer: Stylizer | None = None,
+           coherence: bool = False) -> RenderResult:
     """Plan, render every shot and assemble, in this process (what ``brushwork run`` does).
 
     Parameters are those of :func:`plan`; *progress* also gets the frames
     (``progress(done, total, label)``, also any callback installed with
     :func:`brushwork.progress.reporting`); *stylizer* is a ready object to use instead of
-    the request's temporal method.
+    the request's temporal method; *coherence* also measures each shot it renders
+    (:class:`~brushwork.metrics.temporal.CoherenceMeter` with the driver's motion, so the
+    warping error is judged with the render's own flow) into ``shot_metrics``.
 
     Returns
     -------
@@ -472,6 +480,10 @@ def render(request: RenderRequest, input, output, *, job_dir=None, resume: bool 
                          resumed)
             job.share()
             counter = _Counter(resumed, p.frames)
+            if coherence:
+                from ..metrics.temporal import CoherenceParams
+
+                counter.meter_params = CoherenceParams()
             _render_shots(p, job, p.shots, stylizer, timings, counter)
         except BaseException:
             job.close()
@@ -483,7 +495,7 @@ def render(request: RenderRequest, input, output, *, job_dir=None, resume: bool 
         result = assemble(p)
     timings["assemble"] = result.timings["assemble"]
     result.timings, result.resumed_frames = timings, resumed
-    result.shot_seconds = counter.shot_seconds
+    result.shot_seconds, result.shot_metrics = counter.shot_seconds, counter.shot_metrics
     result.seconds = time.perf_counter() - t_call
     return result
 
@@ -553,6 +565,8 @@ class _Counter:
     def __init__(self, done: int, total: int):
         self.done, self.total, self.mine, self.t0 = done, total, 0, time.perf_counter()
         self.shot_seconds: dict[int, float] = {}
+        self.meter_params = None  # CoherenceParams when per-shot coherence is measured
+        self.shot_metrics: dict[int, dict] = {}
 
     def tick(self, label: str) -> None:
         from ..progress import report
@@ -620,7 +634,7 @@ def _segment(plan, job, items, reader, begin, custom, timings, counter) -> None:
     motion_fn = CoarseMotion(dp.optical_flow, dp.flow_scale) if uses_motion else None
     source = Prefetch(reader, prev, motion_fn, starts, timings)
     chunks = [(s, c) for s, left, _ in items for c in left]
-    label, writer, t, n = tech.name, None, begin, 0
+    label, writer, t, n, meter = tech.name, None, begin, 0, None
     try:
         for frame, motion in source:
             shot, (index, c_start, c_stop) = chunks[n]
@@ -646,6 +660,14 @@ def _segment(plan, job, items, reader, begin, custom, timings, counter) -> None:
                     out = stylizer.step(frame, motion)
             timings["stylize"] += time.perf_counter() - tick
             writer.write(out)
+            if counter.meter_params is not None:
+                if t == shot.start or meter is None:
+                    from ..metrics.temporal import CoherenceMeter
+
+                    meter = CoherenceMeter(counter.meter_params, cuts=())
+                tick = time.perf_counter()
+                meter.update(frame, out, None if t == shot.start else motion)
+                timings["coherence"] = timings.get("coherence", 0.0) + time.perf_counter() - tick
             prev, t = frame, t + 1
             counter.tick(label)
             if t == c_stop:
@@ -654,6 +676,8 @@ def _segment(plan, job, items, reader, begin, custom, timings, counter) -> None:
                 if c_stop == shot.stop:
                     job.unlock_shot(shot.index)
                     counter.shot_seconds[shot.index] = time.perf_counter() - shot_t0
+                    if meter is not None and meter.frames >= 2:
+                        counter.shot_metrics[shot.index] = meter.result().summary()
                 n += 1
         if n != len(chunks):
             raise InputError(f"cannot read {plan.input!r}: it ended after frame "
