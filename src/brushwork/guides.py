@@ -76,15 +76,54 @@ def _resize(arr: np.ndarray, shape: tuple[int, int], path, nearest: bool) -> np.
     return cv2.resize(np.ascontiguousarray(arr), (w, h), interpolation=mode)
 
 
+_NPY_HEADERS = {(1, 0): "read_array_header_1_0", (2, 0): "read_array_header_2_0"}
+
+
 def _load_npy(path: Path) -> np.ndarray:
+    """A numeric ``.npy`` array, its header checked against the file before any data is
+    read: a header that claims more (or fewer) bytes than the file holds, or more elements
+    than the pixel limit allows, is refused in one line instead of allocating what it says."""
+    import os
+    import stat
+
+    from .io.images import pixel_limit
+    from .io.paths import error_reason, quote_path
+
+    where = f"cannot read {quote_path(path)}"
+    fmt = np.lib.format
     try:
-        arr = np.load(path, allow_pickle=False)
-    except (OSError, ValueError) as exc:
-        raise InputError(f"cannot read '{path}': not a NumPy .npy array ({exc})") from None
-    if arr.dtype.kind not in "fiu":
-        raise InputError(f"cannot use '{path}' as an orientation: dtype {arr.dtype}, expected "
-                         "float angles (H, W) or vectors (H, W, 2)")
-    return arr.astype(np.float32)
+        st = os.stat(path)
+        if not stat.S_ISREG(st.st_mode):
+            raise InputError(f"{where}: not a regular file")
+        with open(path, "rb") as f:
+            version = fmt.read_magic(f)
+            if version not in _NPY_HEADERS:
+                raise InputError(f"{where}: .npy format version {version[0]}.{version[1]} is "
+                                 "not supported (save it with numpy.save)")
+            shape, fortran, dtype = getattr(fmt, _NPY_HEADERS[version])(f)
+            if dtype.kind not in "fiu":
+                raise InputError(f"cannot use {quote_path(path)} as an orientation: dtype "
+                                 f"{dtype}, expected float angles (H, W) or vectors (H, W, 2)")
+            count = int(np.prod(shape, dtype=np.int64)) if shape else 1
+            limit = 2 * pixel_limit()  # angles or (x, y) vectors of that many pixels
+            if count > limit:
+                raise InputError(f"{where}: its header claims {count:,} values (shape "
+                                 f"{tuple(shape)}), more than a guide may hold ({limit:,})")
+            need, held = count * dtype.itemsize, st.st_size - f.tell()
+            if need != held:
+                raise InputError(f"{where}: its header claims shape {tuple(shape)} of {dtype} "
+                                 f"({need:,} bytes) but the file holds {held:,} bytes of data")
+            arr = np.fromfile(f, dtype=dtype, count=count)
+    except InputError:
+        raise
+    except FileNotFoundError:
+        raise InputError(f"{where}: no such file") from None
+    except ValueError as exc:  # a bad magic string or header
+        raise InputError(f"{where}: not a NumPy .npy array ({error_reason(exc)})") from None
+    except OSError as exc:
+        raise InputError(f"{where}: {error_reason(exc)}") from None
+    arr = arr.reshape(shape, order="F" if fortran else "C")
+    return np.ascontiguousarray(arr, dtype=np.float32)
 
 
 def _hue_angles(rgb: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

@@ -296,6 +296,10 @@ def stylize(image, spec: str, *, seed=None, **params: Any):
     from .guides import GUIDES, read_guide
     from .image import check_image
 
+    if not isinstance(spec, str) or not spec.strip():
+        swapped = " (the image comes first)" if isinstance(image, str) else ""
+        raise ParameterError("stylize(image, spec): spec must be a technique name such as "
+                             f"'abstraction' or 'abstraction:toon', got {_shown(spec)}{swapped}")
     tech, preset = resolve(spec)
     guides = {k: params.pop(k) for k in list(params) if k in GUIDES and k in tech.guides}
     p = tech.resolve(preset, params)
@@ -305,3 +309,7 @@ def stylize(image, spec: str, *, seed=None, **params: Any):
     return tech.run(image, p, seed=seed, **guides)
 
 
+def _shown(value: Any) -> str:
+    """A value for a one-line message: its repr, or its type for a big object (an array)."""
+    text = repr(value)
+    return text if len(text) <= 60 and "\n" not in text else f"a {type(value).__name__}"

@@ -2,7 +2,8 @@
 
 A render is a technique with its parameters applied to an input.  Everything else that
 decides the result is in the request too: the preset it started from, the seed, the user's
-guides, the SVG output settings of painters and, for video, the temporal method and its
+guides, the SVG output settings of painters, the sample depth of an image output
+(:class:`OutputParams`) and, for video, the temporal method and its
 parameters, the optical flow, the scene-cut detector, the frame range, the frame rate of
 image sequences, the encoder and the chunking of the job folder::
 
@@ -27,7 +28,7 @@ from __future__ import annotations
 import re
 import tomllib
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, Literal
 
 from pydantic import Field, field_validator
 
@@ -37,8 +38,8 @@ from .params import Params, param
 from .video.motion import FlowMethod
 from .video.shots import SceneCutParams
 
-__all__ = ["RenderRequest", "VideoRequest", "DriverParams", "SvgParams", "RunOptions",
-           "load_request_config", "group_prefix"]
+__all__ = ["RenderRequest", "VideoRequest", "DriverParams", "SvgParams", "OutputParams",
+           "RunOptions", "load_request_config", "group_prefix"]
 
 _HEX = re.compile(r"^#?(?:[0-9a-fA-F]{3}|[0-9a-fA-F]{6})$")
 
@@ -148,6 +149,21 @@ class SvgParams(Params):
         return out
 
 
+class OutputParams(Params):
+    """How an image render's file is written."""
+
+    depth: Literal["auto", "8", "16", "float"] = param(
+        "auto", "Sample depth of an image output: auto follows the input (16-bit PNG/TIFF in, "
+        "16 bits out; float TIFF in, float TIFF out), 8, 16 (PNG, TIFF) or float (32-bit "
+        "float TIFF); JPEG, WebP and BMP are 8-bit.")
+
+    @field_validator("depth", mode="before")
+    @classmethod
+    def _depth_number(cls, value):
+        # config files and JSON may say 8 or 16 as numbers
+        return str(value) if isinstance(value, int) and not isinstance(value, bool) else value
+
+
 class RunOptions(Params):
     """How a render is run (never part of its identity: the pixels do not depend on it)."""
 
@@ -175,12 +191,15 @@ class RenderRequest(Params):
                                    description="User guidance files by guide name.")
     svg: SvgParams | None = Field(None, description=SvgParams.__doc__)
     video: VideoRequest | None = Field(None, description=VideoRequest.__doc__)
+    output: OutputParams = Field(default_factory=OutputParams,
+                                 description=OutputParams.__doc__.strip())
 
     # ------------------------------------------------------------------ making one
     @classmethod
     def build(cls, spec: str, params: Mapping[str, Any] | Params | None = None, *,
               seed: int | None = None, guides: Mapping[str, Any] | None = None,
               svg: Mapping[str, Any] | None = None, video: Mapping[str, Any] | None = None,
+              output: Mapping[str, Any] | None = None,
               config: Mapping[str, Any] | None = None) -> "RenderRequest":
         """The canonical request for technique ``"name[:preset]"``.
 
@@ -198,6 +217,8 @@ class RenderRequest(Params):
         for key, value in (("seed", seed), ("guides", guides), ("svg", svg)):
             if value is not None:
                 data[key] = value
+        if output is not None:
+            data["output"] = {**dict(config.get("output") or {}), **dict(output)}
         if video is not None:
             data["video"] = _deep_merge(dict(config.get("video") or {}), dict(video))
         return cls.parse(data)
@@ -239,7 +260,11 @@ class RenderRequest(Params):
                                      f"{tech.name} makes images")
             out["svg"] = _nested(SvgParams, data["svg"], "svg")
             out["svg"].check()
+        out["output"] = _nested(OutputParams, data.get("output") or {}, "output")
         if data.get("video") is not None:
+            if out["output"].depth != "auto":
+                raise ParameterError(f"output depth {out['output'].depth} applies to image "
+                                     "outputs; a video is encoded with 8 bits")
             if out["guides"]:
                 used = " and ".join(f"--{g}" for g in out["guides"])
                 raise ParameterError(f"{used} guide{'s' if len(out['guides']) > 1 else ''} a "
@@ -383,7 +408,7 @@ def load_request_config(path) -> dict[str, Any]:
     """A config file as request layers: ``{"params": ..., "seed": ..., "video": ...}``.
 
     The file is TOML: the technique's parameters as top-level keys or in a ``[params]``
-    table; optionally ``seed``, ``[svg]`` and ``[video]`` (with ``[video.encoder]``,
+    table; optionally ``seed``, ``[svg]``, ``[output]`` and ``[video]`` (with ``[video.encoder]``,
     ``[video.driver]``, ``[video.cuts]`` and ``[video.temporal_params]``), the same structure
     as a request's JSON dump.  Refused before reading: anything but a regular file, or one
     over 1 MiB (a config is a few lines).
@@ -407,7 +432,7 @@ def load_request_config(path) -> dict[str, Any]:
         raise InputError(f"cannot read config '{path}': not UTF-8 text") from None
     except (OSError, tomllib.TOMLDecodeError) as exc:
         raise InputError(f"cannot read config '{path}': {exc}") from None
-    request_keys = {"seed", "svg", "video", "guides", "preset"}
+    request_keys = {"seed", "svg", "video", "guides", "preset", "output"}
     params = data.get("params", {k: v for k, v in data.items()
                                  if k not in request_keys | {"technique", "summary"}})
     if not isinstance(params, dict):

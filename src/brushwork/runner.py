@@ -8,8 +8,18 @@ An input whose content is a video (or a folder of frames, or a frame pattern) go
 video driver (:func:`brushwork.video.driver.render`, in its public steps); anything else is
 read as an image, stylized, and written atomically: PNG, JPEG, TIFF, WebP or BMP, or for a
 painter an ``.svg`` (one path per stroke, :class:`~brushwork.request.SvgParams`) or ``.json``
-(the stroke set).  Every check that can fail -- the request, the output path, the guides --
-runs before the picture is read, and nothing is left at the output path on failure.
+(the stroke set).  Every check that can fail -- the request, the output path and its depth,
+the guides -- runs before the picture is read, and nothing is left at the output path on
+failure.
+
+Depth and alpha
+    The output has the input's sample depth unless the request says otherwise
+    (:class:`~brushwork.request.OutputParams`, :func:`brushwork.io.images.output_depth`):
+    16-bit PNG/TIFF in, 16 bits out to PNG/TIFF; float TIFF in, float TIFF out.  A picture
+    with alpha keeps it, and before any technique sees the picture the colour hidden under
+    transparent pixels is replaced by the colour of the visible ones around them
+    (:func:`fill_transparent`), so no painter, smoother or line drawing takes colour from a
+    pixel nobody can see.
 """
 
 from __future__ import annotations
@@ -25,7 +35,7 @@ from .errors import InputError, ParameterError
 from .request import RenderRequest, RunOptions
 
 __all__ = ["ImageResult", "run_file", "run_image", "is_video_input", "VIDEO_SUFFIXES",
-           "write_report"]
+           "write_report", "fill_transparent"]
 
 VIDEO_SUFFIXES = frozenset({".mp4", ".m4v", ".mov", ".mkv", ".webm", ".avi", ".mpg", ".mpeg",
                             ".ts", ".m2ts", ".mts", ".flv", ".ogv", ".wmv", ".asf", ".y4m",
@@ -36,18 +46,43 @@ _VECTOR_FORMATS = {".svg": "svg", ".json": "json"}  # a stroke technique's Strok
 
 def is_video_input(path) -> bool:
     """Whether *path* is rendered as a video: a folder, a frame pattern, a file whose content
-    is a video container, or a file with a video extension that is no image (so that a broken
-    ``.mp4`` gets the video reader's error message)."""
+    is a video container (an animated GIF included, a still GIF not), or a file with a video
+    extension that is no image (so that a broken ``.mp4`` gets the video reader's error
+    message).  A path the file system refuses (a name too long) is no video: reading it as
+    an image says why."""
     from .io import images
+    from .io.containers import gif_frames, is_video_file, sniff_container
     from .io.sequences import is_sequence_pattern
-    from .io.video import is_video_file
 
     p = Path(path)
-    if p.is_dir() or (is_sequence_pattern(p) and not p.exists()):
-        return True
-    if is_video_file(p):
-        return True
-    return p.suffix.lower() in VIDEO_SUFFIXES and not images.is_image_file(p)
+    try:
+        if p.is_dir() or (is_sequence_pattern(p) and not p.exists()):
+            return True
+        if is_video_file(p):
+            return sniff_container(p) != "gif" or gif_frames(p) > 1
+        return (p.suffix.lower() in VIDEO_SUFFIXES - {".gif"}
+                and not images.is_image_file(p))
+    except (OSError, ValueError):
+        return False
+
+
+def _check_video_output(input, output) -> None:
+    """A video input written to one image file: say what a video renders to (the driver would
+    only call ``.png`` an unknown video extension)."""
+    from .io.containers import sniff_container
+    from .io.images import IMAGE_EXTENSIONS
+    from .io.paths import quote_path
+    from .io.sequences import is_sequence_pattern
+
+    out = Path(os.fsdecode(output))
+    if out.suffix.lower() not in IMAGE_EXTENSIONS or out.is_dir() or is_sequence_pattern(out):
+        return
+    what = "a video"
+    if Path(os.fsdecode(input)).is_file() and sniff_container(input) == "gif":
+        what = "an animated GIF, rendered as a video (GIF is not a supported image format)"
+    raise InputError(f"cannot write {quote_path(output)}: {quote_path(input)} is {what}; write "
+                     "a video (.mp4, .mov, .m4v) or its frames (a folder, or a pattern such as "
+                     "frames/%05d.png)")
 
 
 @dataclass
@@ -74,8 +109,13 @@ def run_file(request: RenderRequest, input, output, *, options: RunOptions | Non
     :class:`ImageResult`; with ``options.report`` the result's report is also written there
     as JSON.
     """
+    from .io.paths import check_name_length
+
     options = options if options is not None else RunOptions()
+    check_name_length(input, "read")
+    check_name_length(output, "write")
     if is_video_input(input):
+        _check_video_output(input, output)
         if options.debug_dir is not None:
             raise ParameterError("debug_dir (--debug-dir) is for images; it does not apply to "
                                  "videos")
@@ -113,22 +153,26 @@ def run_image(request: RenderRequest, input, output, *, debug_dir=None,
     if vector and tech.kind != "strokes":
         raise InputError(f"cannot write '{output}': {tech.name} makes images, only stroke "
                          "techniques write .svg or .json; use .png, .jpg, .tif, .webp or .bmp")
-    svg = request.svg
+    svg, depth = request.svg, request.output.depth
     if svg is not None and svg.plotter and output.suffix.lower() != ".svg":
         raise ParameterError("plotter (--plotter) applies to an .svg output")
+    if vector and depth != "auto":
+        raise ParameterError(f"output depth {depth} applies to pictures; a "
+                             f"{output.suffix.lower()} output holds strokes")
     if vector:                                       # so does an unwritable output
         from .io.paths import check_target
 
         check_target(output, _VECTOR_FORMATS, "", [input], True)
     else:
         images.check_output_path(output, source=input)
-    if debug_dir is not None:
-        make_folder(Path(os.fsdecode(debug_dir)))
-    image, alpha = images.read_image(input, with_alpha=True)
+        images.output_depth(output, depth)           # an explicit depth the format lacks
+    source = images.load_image(input)
+    image, alpha = fill_transparent(source.image, source.alpha), source.alpha
     given = {k: read_guide(k, v, image.shape[:2]) for k, v in request.guides.items()}
     views = nullcontext()
     if debug_dir is not None:
         folder = Path(os.fsdecode(debug_dir))
+        make_folder(folder)
         views = debug.collecting(lambda name, pic: images.write_image(folder / f"{name}.png",
                                                                        pic))
     with reporting(progress) if progress is not None else nullcontext(), views:
@@ -145,8 +189,63 @@ def run_image(request: RenderRequest, input, output, *, debug_dir=None,
                            time.perf_counter() - t0, request.dump())
     if output.suffix.lower() in _NO_ALPHA_FORMATS:
         alpha = None
-    images.write_image(output, result, alpha=alpha, source=input)
+    images.write_image(output, result, alpha=alpha, source=input,
+                       bit_depth=images.output_depth(output, depth, source.depth))
     return ImageResult(output, "image", None, time.perf_counter() - t0, request.dump())
+
+
+def fill_transparent(image, alpha):
+    """*image* with the colour of transparent pixels taken from the visible ones around them.
+
+    The colour a file keeps under a transparent pixel is invisible and arbitrary (often black,
+    or what an editor left there), yet a filter averages it into its visible neighbours and a
+    painter may take a stroke's colour from it.  Push-pull (Gortler et al. 1996, the
+    Lumigraph's hole filling): the alpha-weighted colour is summed down a pyramid of 2 x 2
+    blocks (weights capped at 1), then pulled up, each level keeping its own weighted colour
+    and taking the rest, ``1 - alpha``, from the coarser level.  Opaque pixels keep their
+    colour exactly; a pixel of alpha *a* keeps *a* of its own and takes ``1 - a`` from its
+    visible surroundings.  Returns *image* itself when there is no alpha, nothing
+    transparent, or nothing visible.
+    """
+    import numpy as np
+
+    if alpha is None:
+        return image
+    a = np.clip(np.asarray(alpha, dtype=np.float32), 0.0, 1.0)
+    if a.min() >= 1.0 or a.max() <= 0.0:
+        return image
+    planes = image[..., None] if image.ndim == 2 else image
+    p, w = planes * a[..., None], a
+    levels = []
+    while p.shape[0] > 1 or p.shape[1] > 1:
+        levels.append((p, w))
+        ps, ws = _halve(p), _halve(w)
+        w = np.minimum(ws, 1.0)
+        p = ps * np.divide(w, ws, out=np.zeros_like(ws), where=ws > 0)[..., None]
+    colour = p / np.maximum(w, 1e-12)[..., None]
+    for p, w in reversed(levels):
+        colour = p + (1.0 - w)[..., None] * _double(colour, p.shape)
+    out = colour[..., 0] if image.ndim == 2 else colour
+    return np.ascontiguousarray(np.clip(out, 0.0, 1.0), dtype=np.float32)
+
+
+def _halve(x):
+    """Sums of 2 x 2 blocks (an odd last row or column padded with zeros)."""
+    import numpy as np
+
+    h, w = x.shape[:2]
+    if h % 2 or w % 2:
+        x = np.pad(x, ((0, h % 2), (0, w % 2)) + ((0, 0),) * (x.ndim - 2))
+    return x[0::2, 0::2] + x[1::2, 0::2] + x[0::2, 1::2] + x[1::2, 1::2]
+
+
+def _double(colour, shape):
+    """*colour* of a coarser level, bilinearly doubled and cropped to the finer *shape*."""
+    import cv2
+
+    up = cv2.resize(colour, (2 * colour.shape[1], 2 * colour.shape[0]),
+                    interpolation=cv2.INTER_LINEAR)
+    return up.reshape(up.shape[0], up.shape[1], -1)[:shape[0], :shape[1]]
 
 
 def write_report(path, report: dict) -> Path:

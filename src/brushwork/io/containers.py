@@ -14,7 +14,8 @@ from ..errors import InputError
 from .images import read_head
 from .paths import error_reason
 
-__all__ = ["sniff_container", "is_video_file", "check_input", "import_av", "CONTAINER_NAMES"]
+__all__ = ["sniff_container", "is_video_file", "check_input", "import_av", "gif_frames",
+           "CONTAINER_NAMES"]
 
 CONTAINER_NAMES = {"mov": "MP4/QuickTime", "matroska": "Matroska/WebM", "avi": "AVI",
                "mpegts": "MPEG-TS", "mpeg": "MPEG-PS", "flv": "FLV", "ogg": "Ogg", "asf": "ASF",
@@ -48,6 +49,50 @@ def sniff_container(path_or_bytes) -> str | None:
     if len(head) >= 377 and head[0] == head[188] == head[376] == 0x47:
         return "mpegts"
     return None
+
+
+def gif_frames(path, stop: int = 2) -> int:
+    """How many frames a GIF file holds, counted up to *stop* (an animated GIF, two frames or
+    more, is a video input; a still one is a picture, and GIF is no supported image format).
+
+    Walks the GIF's blocks without decoding (a truncated or garbled file counts the frames
+    found before the damage).  Raises :class:`OSError` if the file cannot be read.
+    """
+    frames = 0
+    with open(path, "rb") as f:
+        head = f.read(13)
+        if len(head) < 13 or head[:4] != b"GIF8":
+            return 0
+        if head[10] & 0x80:                     # global colour table
+            f.seek(3 << ((head[10] & 7) + 1), os.SEEK_CUR)
+        while frames < stop:
+            kind = f.read(1)
+            if kind == b"\x21":                 # extension: label, then data sub-blocks
+                if not f.read(1) or not _skip_sub_blocks(f):
+                    break
+            elif kind == b"\x2c":               # image: descriptor, colour table, LZW data
+                desc = f.read(9)
+                if len(desc) < 9:
+                    break
+                frames += 1
+                if desc[8] & 0x80:
+                    f.seek(3 << ((desc[8] & 7) + 1), os.SEEK_CUR)
+                if not f.read(1) or not _skip_sub_blocks(f):
+                    break
+            else:                                # trailer (0x3b), or damage
+                break
+    return frames
+
+
+def _skip_sub_blocks(f) -> bool:
+    """Skip GIF data sub-blocks up to their terminator; False at the end of the file."""
+    while True:
+        size = f.read(1)
+        if not size:
+            return False
+        if size == b"\x00":
+            return True
+        f.seek(size[0], os.SEEK_CUR)
 
 
 def is_video_file(path) -> bool:

@@ -8,17 +8,37 @@ output path fails at once, and words an :class:`OSError` with :func:`quote_path`
 
 from __future__ import annotations
 
+import errno
 import os
 from pathlib import Path
 
 from ..errors import InputError
 
-__all__ = ["quote_path", "error_reason", "check_target", "same_file"]
+__all__ = ["quote_path", "error_reason", "check_target", "check_name_length", "same_file"]
+
+_NAME_MAX = 255  # bytes in one file name on Linux and macOS file systems
 
 
 def quote_path(path) -> str:
-    """The path quoted for a one-line message."""
-    return repr(os.fsdecode(path)) if isinstance(path, (str, bytes, os.PathLike)) else repr(path)
+    """The path quoted for a one-line message; a name longer than any file system allows is
+    shortened (``'aaaa...(300 characters)...aa.png'``)."""
+    if not isinstance(path, (str, bytes, os.PathLike)):
+        return repr(path)
+    parts = os.fsdecode(path).split(os.sep)
+    return repr(os.sep.join(p if len(os.fsencode(p)) <= _NAME_MAX
+                            else f"{p[:32]}...({len(p)} characters)...{p[-12:]}" for p in parts))
+
+
+def check_name_length(path, verb: str) -> None:
+    """Refuse, in one line, a path that names a file the file system cannot hold (a name over
+    its limit: ``cannot write 'aaa...': file name too long``); *verb* is "read" or "write"."""
+    try:
+        os.stat(path)
+    except OSError as exc:
+        if exc.errno == errno.ENAMETOOLONG:
+            raise InputError(f"cannot {verb} {quote_path(path)}: {error_reason(exc)}") from None
+    except ValueError as exc:  # an embedded NUL
+        raise InputError(f"cannot {verb} {quote_path(path)}: {error_reason(exc)}") from None
 
 
 def error_reason(exc: BaseException) -> str:
@@ -65,11 +85,14 @@ def check_target(path, formats: dict, kind: str, sources: list, overwrite: bool)
         raise InputError(f"{where}: unknown {kind}extension {out.suffix!r}; use one of "
                          + ", ".join(formats))
     folder = out.parent
-    if not folder.is_dir():
-        raise InputError(f"{where}: folder {quote_path(folder)} does not exist" if not folder.exists()
-                         else f"{where}: {quote_path(folder)} is not a folder")
-    if out.is_dir():
-        raise InputError(f"{where}: is a folder")
+    try:
+        if not folder.is_dir():
+            raise InputError(f"{where}: folder {quote_path(folder)} does not exist"
+                             if not folder.exists() else f"{where}: {quote_path(folder)} is not a folder")
+        if out.is_dir():
+            raise InputError(f"{where}: is a folder")
+    except OSError as exc:  # a name too long for the file system, a loop of links...
+        raise InputError(f"{where}: {error_reason(exc)}") from None
     if not os.access(folder, os.W_OK | os.X_OK):
         raise InputError(f"{where}: permission denied (folder {quote_path(folder)} is not writable)")
     for src in sources:
