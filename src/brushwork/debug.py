@@ -15,7 +15,9 @@ Kinds and how they are drawn (:func:`render`):
 ``signed``       ``(H, W)`` around 0 (a raw DoG response): 0 is mid-gray, +- max|v| white/black;
 ``lab``          CIE Lab, ``(H, W, 3)`` or planar ``(3, H, W)``, converted to sRGB;
 ``orientation``  an ``(H, W, 2)`` unit vector field, hue = angle mod pi;
-``flow``         an ``(H, W, 2)`` vector field drawn by line integral convolution.
+``flow``         an ``(H, W, 2)`` vector field drawn by line integral convolution;
+``motion``       an ``(H, W, 2)`` optical flow in pixels: hue = direction, brightness = speed
+                 (the largest speed white-bright).
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ import numpy as np
 
 __all__ = ["KINDS", "view", "enabled", "collecting", "render"]
 
-KINDS = ("image", "scalar", "unit", "signed", "lab", "orientation", "flow")
+KINDS = ("image", "scalar", "unit", "signed", "lab", "orientation", "flow", "motion")
 Sink = Callable[[str, np.ndarray], None]
 _sink: ContextVar[Sink | None] = ContextVar("brushwork_debug", default=None)
 _counter: ContextVar[list[int] | None] = ContextVar("brushwork_debug_counter", default=None)
@@ -89,4 +91,14 @@ def render(value, kind: str) -> np.ndarray:
         from .fields import line_integral_convolution
 
         return line_integral_convolution(arr, length=12, seed=0)
+    if kind == "motion":
+        import cv2
+
+        speed = np.hypot(arr[..., 0], arr[..., 1])
+        top = max(float(speed.max()), 1e-6)
+        hsv = np.empty(arr.shape[:2] + (3,), np.float32)
+        hsv[..., 0] = (np.degrees(np.arctan2(arr[..., 1], arr[..., 0])) + 360.0) % 360.0
+        hsv[..., 1] = 1.0
+        hsv[..., 2] = speed / top
+        return np.clip(cv2.cvtColor(hsv, cv2.COLOR_HSV2RGB), 0.0, 1.0)
     raise ValueError(f"debug view kind must be one of {KINDS}, got {kind!r}")

@@ -152,3 +152,18 @@ def test_per_shot_coherence_goes_into_the_report(three_shots, tmp_path):
         assert 0 <= c["stale_share"] <= 1 and "per_pair" not in c
     assert res.timings["coherence"] > 0
     assert "coherence" not in render(request, three_shots, target(tmp_path, "p")).shots()[0]
+
+
+def test_debug_views_of_chosen_frames(three_shots, tmp_path):
+    request = RenderRequest.build("litwinowicz", video={"temporal": "hays-essa"})
+    render(request, three_shots, target(tmp_path, "o"), debug_dir=tmp_path / "dbg",
+           debug_frames=[0, 5])
+    names = sorted(p.name for p in (tmp_path / "dbg").iterdir())
+    for t in (0, 5):
+        assert f"{t:05d}-driver-stale.png" in names and f"{t:05d}-driver-frame.png" in names
+    assert "00005-driver-motion.png" in names and "00005-driver-not-valid.png" in names
+    assert "00000-driver-motion.png" not in names  # a shot's first frame has no motion
+    assert any(n.startswith("00005-") and "driver" not in n for n in names)  # the painter's
+    assert not any(n.startswith("00003-") for n in names)
+    motion = read_image(tmp_path / "dbg" / "00005-driver-motion.png")
+    assert motion.shape == (54, 96, 3) and motion.max() > 0.5

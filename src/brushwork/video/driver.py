@@ -432,8 +432,8 @@ def assemble(plan: Plan, *, keep_job: bool = False) -> RenderResult:
 
 
 def render(request: RenderRequest, input, output, *, job_dir=None, resume: bool = False,
-           progress=None, stylizer: Stylizer | None = None,
-           coherence: bool = False) -> RenderResult:
+           progress=None, stylizer: Stylizer | None = None, coherence: bool = False,
+           debug_dir=None, debug_frames=None) -> RenderResult:
     """Plan, render every shot and assemble, in this process (what ``brushwork run`` does).
 
     Parameters are those of :func:`plan`; *progress* also gets the frames
@@ -442,6 +442,10 @@ def render(request: RenderRequest, input, output, *, job_dir=None, resume: bool 
     the request's temporal method; *coherence* also measures each shot it renders
     (:class:`~brushwork.metrics.temporal.CoherenceMeter` with the driver's motion, so the
     warping error is judged with the render's own flow) into ``shot_metrics``.
+    *debug_dir*: debug views of *debug_frames* (range frames; default each shot's first and
+    every 25th) as ``DIR/<frame>-<view>.png``: the technique's own views, the motion the
+    stylizer got, where it is not valid (occlusion, disocclusion), the stale mask of the
+    stylized frame (:mod:`brushwork.metrics.fidelity`) and the frame itself.
 
     Returns
     -------
@@ -484,6 +488,8 @@ def render(request: RenderRequest, input, output, *, job_dir=None, resume: bool 
                 from ..metrics.temporal import CoherenceParams
 
                 counter.meter_params = CoherenceParams()
+            if debug_dir is not None:
+                counter.debug = _debug_setup(debug_dir, debug_frames, p)
             _render_shots(p, job, p.shots, stylizer, timings, counter)
         except BaseException:
             job.close()
@@ -566,6 +572,7 @@ class _Counter:
         self.done, self.total, self.mine, self.t0 = done, total, 0, time.perf_counter()
         self.shot_seconds: dict[int, float] = {}
         self.meter_params = None  # CoherenceParams when per-shot coherence is measured
+        self.debug = None  # (folder, frames) when debug views are written
         self.shot_metrics: dict[int, dict] = {}
 
     def tick(self, label: str) -> None:
@@ -613,6 +620,8 @@ def _render_shots(plan: Plan, job, shots, custom, timings, counter: _Counter) ->
 def _segment(plan, job, items, reader, begin, custom, timings, counter) -> None:
     """The frame loop over contiguous shots: motion (a thread ahead), stylizer, chunks
     (encoded behind), each committed with the state after it."""
+    from contextlib import nullcontext
+
     from ..progress import reporting
     from ._pipeline import BackgroundWriter, CoarseMotion, Prefetch
 
@@ -647,7 +656,8 @@ def _segment(plan, job, items, reader, begin, custom, timings, counter) -> None:
                 writer = BackgroundWriter(_chunk_writer(job, index, plan.fps, enc), timings)
                 resets = []
             tick = time.perf_counter()
-            with reporting(None):  # the technique's own progress would hide the frames'
+            views = _debug_views(counter.debug, t) if counter.debug else nullcontext()
+            with reporting(None), views:  # the technique's own progress would hide the frames'
                 if t == shot.start:
                     if custom is None:
                         stylizer = method.create(tech, params, options, seed=req.seed,
@@ -660,6 +670,8 @@ def _segment(plan, job, items, reader, begin, custom, timings, counter) -> None:
                     out = stylizer.step(frame, motion)
             timings["stylize"] += time.perf_counter() - tick
             writer.write(out)
+            if counter.debug and t in counter.debug[1]:
+                _driver_views(counter.debug[0], t, frame, out, motion)
             if counter.meter_params is not None:
                 if t == shot.start or meter is None:
                     from ..metrics.temporal import CoherenceMeter
@@ -736,3 +748,43 @@ def _assemble(files, plan: Plan) -> None:
         enc = plan.request.video.encoder
         concat_video(files, out_path, fps=plan.fps, audio=_AudioSource(plan.audio), crf=enc.crf,
                      preset=enc.preset)
+
+
+def _debug_setup(folder, frames, plan: Plan) -> tuple[Path, frozenset[int]]:
+    folder = Path(os.fsdecode(folder))
+    try:
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise InputError(f"cannot create folder '{folder}': {exc.strerror or exc}") from None
+    if frames is None:
+        frames = {s.start for s in plan.shots} | set(range(0, plan.frames, 25))
+    return folder, frozenset(int(f) for f in frames)
+
+
+def _debug_views(debug, t: int):
+    """Collect the technique's views of range frame *t* into the debug folder (or nothing)."""
+    from contextlib import nullcontext
+
+    from .. import debug as views
+    from ..io.images import write_image
+
+    folder, frames = debug
+    if t not in frames:
+        return nullcontext()
+    return views.collecting(lambda name, pic: write_image(folder / f"{t:05d}-{name}.png", pic))
+
+
+def _driver_views(folder: Path, t: int, frame, out, motion) -> None:
+    """The driver's own views of range frame *t*: its motion, validity and staleness."""
+    from .. import debug
+    from ..io.images import write_image
+    from ..metrics.fidelity import stale_mask
+
+    pics = {"frame": frame, "stylized": out,
+            "stale": stale_mask(frame, out).astype(np.float32)}
+    if motion is not None:
+        pics["motion"] = debug.render(motion.backward, "motion")
+        pics["not-valid"] = (~motion.valid).astype(np.float32)
+    for name, pic in pics.items():
+        write_image(folder / f"{t:05d}-driver-{name}.png", pic)
+
