@@ -238,3 +238,18 @@ def test_an_odd_sized_video_comes_out_at_its_size_and_measures(bunny, tmp_path):
     from brushwork.cli.main import main
 
     assert main(["-q", "coherence", str(odd), str(out), "--json"]) == 0
+
+
+def test_the_picture_limit_applies_to_video_frames_before_decoding(bunny, tmp_path,
+                                                                    monkeypatch):
+    from helpers import run_cli
+
+    monkeypatch.setenv("BRUSHWORK_MAX_PIXELS", str(160 * 90 - 1))
+    with pytest.raises(InputError, match=r"frames of 160 x 90 = 0.0 MP are over the limit"):
+        VideoReader(bunny)
+    r = run_cli("run", "dog", bunny, tmp_path / "o.mp4")
+    assert r.code == 2 and len(r.err.strip().splitlines()) == 1 and "over the limit" in r.err
+    assert not any(tmp_path.iterdir())  # no output, no job folder
+    monkeypatch.setenv("BRUSHWORK_MAX_PIXELS", str(160 * 90))
+    with VideoReader(bunny) as v:
+        assert v.size == (160, 90)

@@ -125,6 +125,7 @@ class VideoReader:
             raise InputError(f"{self._where}: start={self.start} is past the end ({total} frames)")
         self.frame_count = None if total is None else min(self.stop or total, total) - self.start
         self.duration = None if total is None else float(self.frame_count / self.fps)
+        self._check_size(vs.codec_context.width, vs.codec_context.height)  # before decoding
         self._frames = self._decode()
         try:
             self._first = next(self._frames)
@@ -143,6 +144,18 @@ class VideoReader:
         self.size = (self.shape[1], self.shape[0])
         hd = w >= 1280 or h > 576
         self._matrix = "itu709" if hd else "itu601"
+
+    def _check_size(self, w: int, h: int) -> None:
+        """The picture limit of images applies to every frame, checked from the stream's
+        header before a frame is decoded (one 120 MP frame would take gigabytes)."""
+        from .images import pixel_limit
+
+        limit = pixel_limit()
+        if w * h > limit:
+            self.close()
+            raise InputError(f"{self._where}: frames of {w} x {h} = {w * h / 1e6:.1f} MP are "
+                             f"over the limit of {limit / 1e6:g} MP (raise it with the "
+                             "BRUSHWORK_MAX_PIXELS environment variable)")
 
     @property
     def _stream(self):
