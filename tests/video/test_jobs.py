@@ -247,3 +247,28 @@ def test_input_fingerprint_sees_content_changes(tmp_path):
     p.write_bytes(data)
     os.utime(p, ns=(st.st_atime_ns, st.st_mtime_ns))
     assert input_fingerprint(R(p)) != a
+
+
+def test_a_failed_render_with_nothing_to_resume_leaves_no_job_folder(clips, tmp_path, caplog):
+    src, _ = clips
+    out = tmp_path / "o.mp4"
+    with pytest.raises(Stop, match="stopped by the test"):
+        render_video("dog", src, out, progress=stop_after(2), driver={"chunk_frames": 50},
+                     stop=20)
+    assert sorted(p.name for p in tmp_path.iterdir()) == []  # no chunk done: nothing kept
+    caplog.set_level("INFO", logger="brushwork")
+    with pytest.raises(Stop, match="stopped by the test"):
+        render_video("dog", src, out, progress=stop_after(7), driver={"chunk_frames": 5},
+                     stop=20)
+    assert default_job_dir(out).exists() and "--resume to continue" in caplog.text
+
+
+def test_a_resume_removes_what_a_killed_assembly_left(clips, tmp_path):
+    src, _ = clips
+    out = tmp_path / "o.mp4"
+    left = tmp_path / ".o.mp4.0123456789abcdef.tmp"
+    left.write_bytes(b"half an mp4")
+    keep = tmp_path / ".other.mp4.0123456789abcdef.tmp"  # another output's: not ours
+    keep.write_bytes(b"x")
+    render_video("dog", src, out, stop=6, resume=True)
+    assert out.exists() and not left.exists() and keep.exists()

@@ -315,6 +315,8 @@ def _plan(request, input, output, job_dir, resume, custom, timings):
                          "pyav": av.__version__})
         folder = Path(os.fsdecode(job_dir)) if job_dir is not None else default_job_dir(out_path)
         job = Job.open(folder, identity, resume=resume, video=out_kind == "video")
+        if out_kind == "video":
+            _sweep_temporaries(out_path)
         try:
             if job.plan is None:
                 tick = time.perf_counter()
@@ -332,6 +334,22 @@ def _plan(request, input, output, job_dir, resume, custom, timings):
     result = Plan(req, os.fsdecode(input), os.fsdecode(output), out_kind, os.fspath(folder),
                   start, start + frames, Fraction(fps), cuts, shots, audio, job.identity)
     return result, job
+
+
+def _sweep_temporaries(out_path: Path) -> None:
+    """Remove what a killed assembly of this output left: its hidden temporary files
+    (:func:`brushwork.io.atomic.temporary_path` names) beside the output."""
+    import re
+
+    name = re.escape(out_path.name[:100])
+    pattern = re.compile(rf"^\.{name}\.[0-9a-f]{{16}}\.tmp$")
+    try:
+        for p in out_path.parent.iterdir():
+            if pattern.match(p.name) and p.is_file():
+                p.unlink()
+                log.info("removed %s, left by an earlier render that was killed", p)
+    except OSError:
+        pass  # a folder we cannot list: writing the output will say so
 
 
 def _find_cuts(reader, params) -> tuple[list[int], int]:
@@ -492,10 +510,12 @@ def render(request: RenderRequest, input, output, *, job_dir=None, resume: bool 
                 counter.debug = _debug_setup(debug_dir, debug_frames, p)
             _render_shots(p, job, p.shots, stylizer, timings, counter)
         except BaseException:
-            job.close()
             if job.records():
+                job.close()
                 log.info("the finished frames are kept in %s: run the same command with "
                          "--resume to continue", job.folder)
+            else:  # nothing to resume from: leave nothing behind
+                job.remove()
             raise
         job.close()
         result = assemble(p)
