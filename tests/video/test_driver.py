@@ -253,3 +253,16 @@ def test_the_picture_limit_applies_to_video_frames_before_decoding(bunny, tmp_pa
     monkeypatch.setenv("BRUSHWORK_MAX_PIXELS", str(160 * 90))
     with VideoReader(bunny) as v:
         assert v.size == (160, 90)
+
+
+def test_the_driver_buffers_fewer_frames_when_they_are_big(monkeypatch):
+    from brushwork.video.driver import buffer_depths
+
+    assert buffer_depths((640, 360)) == (3, 4)
+    assert buffer_depths((10_000, 10_000)) == (1, 1)  # 100 MP: one frame each way
+    monkeypatch.setenv("BRUSHWORK_MEMORY_BUDGET", str(4 * 640 * 360 * 30))
+    ahead, behind = buffer_depths((640, 360))
+    assert (ahead, behind) == (2, 4)
+    monkeypatch.setenv("BRUSHWORK_MEMORY_BUDGET", "lots")
+    with pytest.raises(InputError, match="BRUSHWORK_MEMORY_BUDGET='lots' is not a number"):
+        buffer_depths((640, 360))

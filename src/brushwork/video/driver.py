@@ -336,6 +336,29 @@ def _plan(request, input, output, job_dir, resume, custom, timings):
     return result, job
 
 
+MEMORY_BUDGET = 2 << 30
+"""Bytes the driver's two threads may hold in frames waiting (decoded frames with their
+motion ahead of the stylizer, stylized frames behind it): ``BRUSHWORK_MEMORY_BUDGET``
+overrides it."""
+
+
+def buffer_depths(size: tuple[int, int]) -> tuple[int, int]:
+    """How many frames may wait ahead of the stylizer (3 at most) and behind it (4 at most)
+    for frames of *size* ``(width, height)``, within :data:`MEMORY_BUDGET` (at least 1 each:
+    a 100 MP frame then costs what the stylizer holds anyway)."""
+    env = os.environ.get("BRUSHWORK_MEMORY_BUDGET", "").strip()
+    try:
+        budget = int(env) if env else MEMORY_BUDGET
+    except ValueError:
+        raise InputError(f"BRUSHWORK_MEMORY_BUDGET={env!r} is not a number of bytes") from None
+    px = max(int(size[0]) * int(size[1]), 1)
+    ahead_item = px * (12 + 2 * 8 + 2)  # float32 RGB, two flows, two masks
+    behind_item = px * 12
+    ahead = max(1, min(3, budget // 2 // ahead_item))
+    behind = max(1, min(4, budget // 2 // behind_item))
+    return int(ahead), int(behind)
+
+
 def _sweep_temporaries(out_path: Path) -> None:
     """Remove what a killed assembly of this output left: its hidden temporary files
     (:func:`brushwork.io.atomic.temporary_path` names) beside the output."""
@@ -661,7 +684,8 @@ def _segment(plan, job, items, reader, begin, custom, timings, counter) -> None:
         stylizer.set_state(state["stylizer"])
         prev = state["prev_frame"]
     motion_fn = CoarseMotion(dp.optical_flow, dp.flow_scale) if uses_motion else None
-    source = Prefetch(reader, prev, motion_fn, starts, timings)
+    ahead, behind = buffer_depths(reader.size)
+    source = Prefetch(reader, prev, motion_fn, starts, timings, depth=ahead)
     chunks = [(s, c) for s, left, _ in items for c in left]
     label, writer, t, n, meter = tech.name, None, begin, 0, None
     try:
@@ -673,7 +697,8 @@ def _segment(plan, job, items, reader, begin, custom, timings, counter) -> None:
                     job.lock_shot(shot.index)
                     job.clear_chunks([c[0] for c in shot.chunks[shot.chunks.index(
                         (index, c_start, c_stop)):]])
-                writer = BackgroundWriter(_chunk_writer(job, index, plan.fps, enc), timings)
+                writer = BackgroundWriter(_chunk_writer(job, index, plan.fps, enc), timings,
+                                          depth=behind)
                 resets = []
             tick = time.perf_counter()
             views = _debug_views(counter.debug, t) if counter.debug else nullcontext()
