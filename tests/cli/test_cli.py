@@ -231,11 +231,14 @@ def test_a_real_sigint_during_the_work_exits_130_and_writes_nothing(photo_png, t
     technique), through the console script's path: ``main()`` reading sys.argv and exiting."""
     out = tmp_path / "o.png"
     code = ("import os, signal, sys, time\n"
+            # what Python installs at start-up unless SIGINT came in ignored (as it does for
+            # a job started with & by a non-interactive shell, e.g. a CI runner)
+            "signal.signal(signal.SIGINT, signal.default_int_handler)\n"
             "from brushwork.registry import get_technique\n"
             "from brushwork.cli.main import main\n"
             "def interrupted(*a, **k):\n"
             "    os.kill(os.getpid(), signal.SIGINT)\n"
-            "    time.sleep(60)  # the signal ends this sleep with KeyboardInterrupt\n"
+            "    time.sleep(30)  # the signal ends this sleep with KeyboardInterrupt\n"
             "type(get_technique('abstraction')).run = interrupted\n"
             f"sys.argv = ['brushwork', 'run', 'abstraction', {str(photo_png)!r}, {str(out)!r}]\n"
             "main()\n")
