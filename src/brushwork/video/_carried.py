@@ -32,7 +32,7 @@ from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchors, carry_strokes, fade_factor,
                             fresh_keys, join_columns, median_spacing, pack_strokes, path_errors,
-                            path_lengths,
+                            path_lengths, share_on,
                             sample_colors, take_columns, thin_out, underpainting, unpack_strokes)
 
 __all__ = ["CarriedPopulation"]
@@ -155,18 +155,6 @@ class CarriedPopulation:
         return (lowpass(alpha, _SIGMA) < 0.5 * b) & (b > 0.05)
 
     @staticmethod
-    def _share_on(strokes: StrokeSet, mask: np.ndarray) -> np.ndarray:
-        """``(n,)`` share of each stroke's control points that lie on *mask*."""
-        if not len(strokes):
-            return np.zeros(0)
-        h, w = mask.shape
-        p = strokes.points
-        ix = np.clip(np.rint(p[:, 0]).astype(np.intp), 0, w - 1)
-        iy = np.clip(np.rint(p[:, 1]).astype(np.intp), 0, h - 1)
-        on = mask[iy, ix].astype(np.float64)
-        return np.add.reduceat(on, strokes.offsets[:-1]) / np.diff(strokes.offsets)
-
-    @staticmethod
     def _raster(s: StrokeSet):
         """The strokes' flat colours and coverage (no paint texture)."""
         from ..strokes.render import rasterize
@@ -206,7 +194,7 @@ class CarriedPopulation:
         # a per-frame render; a pan needs a strip at a border)
         fresh, err_fresh = self._fresh(frame, seed, ~motion.valid | holes | worse)
         replace = worse & (err_now - err_fresh > margin)
-        dying |= alive & (self._share_on(self.base, replace) > 0.25)
+        dying |= alive & (share_on(self.base, replace) > 0.25)
         drop = age_and_fade(cols, dying, self.fade_frames) | ~inside
         keep = ~drop
         self.base, xy, self.cols = self.base.select(keep), xy[keep], take_columns(cols, keep)

@@ -44,7 +44,7 @@ from ..strokes.model import StrokeSet
 from .temporal import frame_seed
 
 __all__ = ["StrokeMotionParams", "StrokeVideo", "anchors", "carry_strokes",
-           "sample_colors", "recolor", "path_errors", "path_lengths", "thin_out", "fill_in", "big_triangles", "Triangulation",
+           "sample_colors", "recolor", "path_errors", "path_lengths", "share_on", "thin_out", "fill_in", "big_triangles", "Triangulation",
            "underpainting",
            "fresh_keys", "rng_state", "rng_from_state", "pack_strokes", "unpack_strokes",
            "median_spacing", "take_columns", "join_columns"]
@@ -140,6 +140,18 @@ def path_lengths(strokes: StrokeSet) -> np.ndarray:
     total = np.concatenate([[0.0], np.cumsum(seg)])
     ends = strokes.offsets[1:] - 1
     return total[ends] - total[strokes.offsets[:-1]]
+
+
+def share_on(strokes: StrokeSet, mask: np.ndarray) -> np.ndarray:
+    """``(n,)`` share of each stroke's control points that lie on *mask* ``(H, W)``."""
+    if not len(strokes):
+        return np.zeros(0)
+    h, w = mask.shape
+    p = strokes.points
+    ix = np.clip(np.rint(p[:, 0]).astype(np.intp), 0, w - 1)
+    iy = np.clip(np.rint(p[:, 1]).astype(np.intp), 0, h - 1)
+    on = mask[iy, ix].astype(np.float64)
+    return np.add.reduceat(on, strokes.offsets[:-1]) / np.diff(strokes.offsets)
 
 
 def median_spacing(xy: np.ndarray) -> float:

@@ -28,8 +28,10 @@ they are driven from the outside: the technique paints the new frame; a new stro
 where the mean of ``D_V`` over a box of side ``2 max(r, 1)`` at some point along it (every
 ``max(r, 1)`` px of its control polygon) exceeds ``T_V``, infinite where carrying opened a
 hole (geometric coverage below one half where the carried previous painting had more: bare
-paper between hatching lines is no hole); the kept strokes go on top of the carried ones, S
-takes the new frame under them, and the technique's own renderer draws the whole set.
+paper between hatching lines is no hole); the kept strokes go on top of the carried ones (and
+replace those that lie mostly under them when the painter draws in one ink: else hatching
+piles up until it is black), S takes the new frame under them, and the technique's own
+renderer draws the whole set.
 
 Carrying strokes
     Strokes bend and travel with the content and keep their bristle texture (the render seed
@@ -112,6 +114,11 @@ def change_map(frame, depicted, motion=None, *, warp: bool = True):
     if warp:
         d[~motion.valid] = MAX_DIFFERENCE
     return d.astype(np.float32, copy=False), depicted
+
+
+def _ink(strokes) -> bool:
+    """Whether every stroke is drawn in one colour (pen and ink), not the image's."""
+    return bool(len(strokes)) and float(np.ptp(strokes.color, axis=0).max()) < 1e-3
 
 
 def carry_strokes(strokes, motion, visible_fraction: float = 0.5):
@@ -378,6 +385,14 @@ class PaintOver:
             was = warp((~self._bare(self.strokes)[0]).astype(np.float32), motion.backward)
             change[self._bare(live)[0] & (was >= 0.5)] = UNPAINTED
         new, canvas, bare, checked = self._paint(rgb, live, change)
+        if not self._layered and checked is not None and checked.any() and _ink(live):
+            # line art (every stroke in one ink) repainted in a place replaces the lines that
+            # were there: new lines do not cover old ones, so hatching would pile up layer on
+            # layer until it is black; opaque painters' new strokes cover the old (kept, as the
+            # paper paints over, which is steadier)
+            from ._stroke_video import share_on
+
+            live = live.select(share_on(live, checked) < 0.5)
         debug.view("paint-over-change", np.minimum(change, MAX_DIFFERENCE), "scalar")
         if checked is None:  # a generic technique that painted nothing
             checked = np.zeros(shape, bool)
