@@ -159,6 +159,7 @@ def run_image(request: RenderRequest, input, output, *, debug_dir=None,
     if vector and depth != "auto":
         raise ParameterError(f"output depth {depth} applies to pictures; a "
                              f"{output.suffix.lower()} output holds strokes")
+    images.check_image_file(input)                   # an input that is no picture first
     if vector:                                       # so does an unwritable output
         from .io.paths import check_target
 

@@ -63,10 +63,9 @@ from ..image import check_image
 from .atomic import atomic_write_bytes
 from .paths import check_target, error_reason, quote_path
 
-__all__ = ["DEFAULT_MAX_PIXELS", "DEPTHS", "IMAGE_EXTENSIONS", "ImageWithAlpha", "LoadedImage", "read_image",
-           "load_image", "write_image", "check_output_path", "output_depth", "pixel_limit",
-           "sniff_format",
-           "is_image_file"]
+__all__ = ["DEFAULT_MAX_PIXELS", "DEPTHS", "IMAGE_EXTENSIONS", "ImageWithAlpha", "LoadedImage",
+           "read_image", "load_image", "write_image", "check_image_file", "check_output_path",
+           "output_depth", "pixel_limit", "sniff_format", "is_image_file"]
 
 DEFAULT_MAX_PIXELS = 100_000_000
 """Largest image (width x height) read by default; see ``BRUSHWORK_MAX_PIXELS``."""
@@ -188,12 +187,7 @@ def load_image(path, *, max_pixels: int | None = None) -> LoadedImage:
     where = f"cannot read {quote_path(path)}"
     limit = pixel_limit(max_pixels)
     data = _file_bytes(path, where)
-    fmt = sniff_format(data)
-    if fmt is None:
-        other = _other_format(data)
-        raise InputError(f"{where}: {other} is not a supported image format (use {_SUPPORTED})"
-                         if other else f"{where}: not a supported image (PNG, JPEG, TIFF, WebP, "
-                         "BMP)")
+    fmt = _supported_format(data, where)
     try:
         with _decoder_settings():
             arr, alpha, depth, k = _decode(data, fmt, limit)
@@ -211,8 +205,28 @@ def load_image(path, *, max_pixels: int | None = None) -> LoadedImage:
     return LoadedImage(image, alpha, depth, fmt)
 
 
-def _file_bytes(path, where: str) -> bytes:
-    """The whole content of a regular, non-empty file, or a one-line InputError."""
+def check_image_file(path) -> str:
+    """Check cheaply (its first bytes) that *path* is a file of a supported image format, and
+    return the format; raises the InputError :func:`read_image` would (missing, a folder, not
+    a regular file, empty, a GIF or another unsupported format).  Front ends call it before
+    checking an output, so the input's problem is the one reported."""
+    where = f"cannot read {quote_path(path)}"
+    return _supported_format(_file_bytes(path, where, head=32), where)
+
+
+def _supported_format(data: bytes, where: str) -> str:
+    fmt = sniff_format(data)
+    if fmt is None:
+        other = _other_format(data)
+        raise InputError(f"{where}: {other} is not a supported image format (use {_SUPPORTED})"
+                         if other else f"{where}: not a supported image (PNG, JPEG, TIFF, WebP, "
+                         "BMP)")
+    return fmt
+
+
+def _file_bytes(path, where: str, head: int = -1) -> bytes:
+    """The content of a regular, non-empty file (its first *head* bytes if given), or a
+    one-line InputError."""
     try:
         mode = os.stat(path).st_mode
         if stat.S_ISDIR(mode):
@@ -220,7 +234,7 @@ def _file_bytes(path, where: str) -> bytes:
         if not stat.S_ISREG(mode):
             raise InputError(f"{where}: not a regular file")
         with open(path, "rb") as f:
-            data = f.read()
+            data = f.read(head)
     except FileNotFoundError as exc:
         raise InputError(f"{where}: no such file") from exc
     except OSError as exc:

@@ -88,7 +88,8 @@ def check_target(path, formats: dict, kind: str, sources: list, overwrite: bool)
     try:
         if not folder.is_dir():
             raise InputError(f"{where}: folder {quote_path(folder)} does not exist"
-                             if not folder.exists() else f"{where}: {quote_path(folder)} is not a folder")
+                             if not folder.exists()
+                             else f"{where}: {quote_path(folder)} is not a folder")
         if out.is_dir():
             raise InputError(f"{where}: is a folder")
     except OSError as exc:  # a name too long for the file system, a loop of links...
