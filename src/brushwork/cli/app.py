@@ -1,5 +1,13 @@
 """The ``brushwork`` click group and what every sub-command shares: the mode (quiet,
-traceback), the progress bar and the stderr console.
+traceback), the progress bar, the stderr console and how arguments are read.
+
+Two things click does not do by itself, done here for every sub-command:
+
+* the global options (``-q``/``--quiet``, ``--traceback``) may stand anywhere on the command
+  line, before or after the sub-command and its arguments (up to a ``--``):
+  :class:`BrushworkGroup` moves them in front before parsing;
+* a boolean option takes the values ``brushwork show`` prints as well as the flag forms:
+  ``--edges``, ``--no-edges``, ``--edges false``, ``--edges=yes`` (:class:`BrushworkCommand`).
 
 Sub-command modules (:mod:`.commands`, :mod:`.coherence`, :mod:`.gallery`) import this
 module and register on :data:`cli`; :mod:`.main` imports them and runs the group, so imports
@@ -16,9 +24,133 @@ import click
 
 from .. import __version__
 
-__all__ = ["cli", "Mode", "ProgressBar", "stderr_console", "DEFAULT_DEMO"]
+__all__ = ["cli", "Mode", "ProgressBar", "stderr_console", "DEFAULT_DEMO", "BrushworkCommand",
+           "BrushworkGroup", "GLOBAL_FLAGS", "BOOLEAN_WORDS", "flag_values", "hoist_globals",
+           "Seed", "SEED", "choose_seed"]
 
 DEFAULT_DEMO = "abstraction:toon"
+
+GLOBAL_FLAGS = ("-q", "--quiet", "--traceback")
+"""The group's options that may stand anywhere on the command line."""
+
+BOOLEAN_WORDS = {"true": True, "false": False, "yes": True, "no": False, "on": True,
+                 "off": False, "1": True, "0": False}
+"""What a boolean option takes as a value (any case): ``--edges false`` is ``--no-edges``."""
+
+
+def hoist_globals(args: list[str]) -> list[str]:
+    """*args* with the :data:`GLOBAL_FLAGS` found before a ``--`` moved to the front."""
+    front, rest = [], []
+    for i, arg in enumerate(args):
+        if arg == "--":
+            rest.extend(args[i:])
+            break
+        (front if arg in GLOBAL_FLAGS else rest).append(arg)
+    return front + rest
+
+
+def flag_values(command: click.Command, args: list[str],
+                ctx: click.Context | None = None) -> list[str]:
+    """*args* with every ``--flag VALUE`` / ``--flag=VALUE`` of a boolean ``--flag/--no-flag``
+    option of *command* rewritten to the flag form (VALUE one of :data:`BOOLEAN_WORDS`);
+    ``--`` ends the options."""
+    flags: dict[str, tuple[str, str]] = {}
+    for p in command.params:
+        if isinstance(p, click.Option) and p.is_flag and p.secondary_opts:
+            for name in p.opts:
+                flags[name] = (name, p.secondary_opts[0])
+    if not flags:
+        return list(args)
+    out: list[str] = []
+    i = 0
+    while i < len(args):
+        arg = args[i]
+        if arg == "--":
+            out.extend(args[i:])
+            break
+        name, eq, value = arg.partition("=")
+        if eq and name in flags:
+            if value.lower() not in BOOLEAN_WORDS:
+                raise click.BadParameter(f"{value!r} is not a boolean: use true or false, "
+                                         f"or {flags[name][0]} / {flags[name][1]}",
+                                         ctx=ctx, param_hint=f"'{name}'")
+            out.append(flags[name][0] if BOOLEAN_WORDS[value.lower()] else flags[name][1])
+        elif arg in flags and i + 1 < len(args) and args[i + 1].lower() in BOOLEAN_WORDS:
+            out.append(flags[arg][0] if BOOLEAN_WORDS[args[i + 1].lower()] else flags[arg][1])
+            i += 1
+        else:
+            out.append(arg)
+        i += 1
+    return out
+
+
+class BrushworkCommand(click.Command):
+    """A sub-command whose boolean options also take ``true``/``false`` (:func:`flag_values`)."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        return super().parse_args(ctx, flag_values(self, args, ctx))
+
+
+class BrushworkGroup(click.Group):
+    """The ``brushwork`` group: global options anywhere (:func:`hoist_globals`); with no
+    arguments at all, the help on stderr and exit status 2 (a usage error)."""
+
+    command_class = BrushworkCommand
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        if not args and not ctx.resilient_parsing:
+            click.echo(ctx.get_help(), err=True)
+            ctx.exit(2)
+        return super().parse_args(ctx, hoist_globals(list(args)))
+
+
+class Seed(click.ParamType):
+    """A seed: a non-negative integer, or ``random`` (drawn by the command, which prints it)."""
+
+    name = "seed"
+    RANDOM = "random"
+
+    def get_metavar(self, param, ctx=None) -> str:  # click 8.1 passes no ctx
+        return "INT|random"
+
+    def convert(self, value, param, ctx):
+        if isinstance(value, int) and not isinstance(value, bool):
+            seed = value
+        elif isinstance(value, str) and value.strip().lower() == self.RANDOM:
+            return self.RANDOM
+        else:
+            try:
+                seed = int(str(value).strip())
+            except ValueError:
+                self.fail(f"{value!r} is not a seed: give a non-negative integer or 'random'",
+                          param, ctx)
+        if seed < 0:
+            self.fail(f"{seed} is negative: give a non-negative integer or 'random'", param, ctx)
+        return seed
+
+    @staticmethod
+    def draw() -> int:
+        """A fresh seed from the operating system's entropy."""
+        import secrets
+
+        return secrets.randbelow(2**32)
+
+
+SEED = Seed()
+
+
+def choose_seed(seed, mode: Mode, layers=None) -> int | None:
+    """The seed a command renders with: *seed* as given, one drawn for ``random`` (printed on
+    stderr as ``seed N`` unless quiet, so the run can be repeated), the config's (*layers*)
+    when none was given (None: the request takes it from there), else 0."""
+    if seed == Seed.RANDOM:
+        seed = Seed.draw()
+        if not mode.quiet:
+            stderr_console().print(f"seed {seed}", style="dim", highlight=False)
+        return seed
+    if seed is None:
+        return None if (layers or {}).get("seed") is not None else 0
+    return seed
 
 
 class Mode:
@@ -80,7 +212,7 @@ def _setup_logging(quiet: bool) -> None:
     log.propagate = False
 
 
-@click.group(context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
+@click.group(cls=BrushworkGroup, context_settings={"help_option_names": ["-h", "--help"], "max_content_width": 100})
 @click.version_option(__version__, "--version", prog_name="brushwork")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar or notes on stderr.")
 @click.option("--traceback", is_flag=True, help="Show the full traceback of an error.")

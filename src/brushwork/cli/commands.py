@@ -1,5 +1,5 @@
 """The sub-commands: ``list``, ``show``, ``run``, ``demo`` (and ``coherence``, from
-:mod:`.coherence`, and ``gallery``).
+:mod:`.coherence`, ``gallery`` and ``warmup``).
 
 ``run`` turns its options into a :class:`~brushwork.request.RenderRequest` and hands it to
 :func:`brushwork.runner.run_file`, which renders an image or, for an input whose content is
@@ -15,8 +15,9 @@ from pathlib import Path
 
 import click
 
-from .app import DEFAULT_DEMO, Mode, ProgressBar, stderr_console, cli
-from .options import option_for, collect_overrides, guide_options, parameter_options
+from .app import (SEED, DEFAULT_DEMO, BrushworkCommand, Mode, ProgressBar, choose_seed,
+                  stderr_console, cli)
+from .options import collect_overrides, guide_options, parameter_options
 
 def _registry():
     from .. import registry
@@ -107,35 +108,82 @@ def show_command(spec: str, as_json: bool) -> None:
 
 
 
-@cli.command("run", context_settings={"ignore_unknown_options": True, "allow_extra_args": True,
-                                      "help_option_names": []})
+class _RunCommand(click.Command):
+    """``run`` keeps its raw arguments: the technique's command parses them again, and a
+    ``--`` among them (which click would swallow) must reach it to end the options there."""
+
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        ctx.meta[_RAW_ARGS] = list(args)
+        return super().parse_args(ctx, args)
+
+
+_RAW_ARGS = "brushwork.run.args"
+
+
+def _options_part(args: list[str]) -> list[str]:
+    """The arguments before a ``--`` (those that may be options)."""
+    return args[:args.index("--")] if "--" in args else args
+
+
+@cli.command("run", cls=_RunCommand, options_metavar="",
+             context_settings={"ignore_unknown_options": True, "allow_extra_args": True,
+                               "help_option_names": []})
 @click.argument("spec", metavar="NAME[:PRESET]", required=False)
-@click.argument("rest", nargs=-1, type=click.UNPROCESSED)
+@click.argument("rest", nargs=-1, type=click.UNPROCESSED,
+                metavar="INPUT OUTPUT [--PARAM VALUE]... [-- FILE...]")
 @click.pass_context
 def run_command(ctx: click.Context, spec: str | None, rest: tuple[str, ...]) -> None:
     """Stylize INPUT into OUTPUT: brushwork run NAME[:PRESET] INPUT OUTPUT [--PARAM VALUE ...]
 
     Parameter layers, later wins: defaults < preset < --config FILE.toml < options.
-    `brushwork run NAME --help` lists the technique's options.
+    `brushwork run NAME --help` lists the technique's options; `--` ends the options (for a
+    file whose name starts with a dash).
     """
-    if spec is None or spec in ("-h", "--help"):
+    raw = ctx.meta.get(_RAW_ARGS, [])
+    if spec is None:  # nothing to run: the usage, as a usage error (exit 2)
+        click.echo(ctx.get_help(), err=True)
+        ctx.exit(2)
+    if spec in ("-h", "--help"):
         click.echo(ctx.get_help())
         ctx.exit(0)
     tech, preset = _registry().resolve(spec)
-    args, prog = list(rest), f"{ctx.command_path} {spec}"
+    if raw[:1] == [spec]:
+        args = raw[1:]
+    elif raw[:2] == ["--", spec]:  # `run -- NAME ...`: everything after NAME is an argument
+        args = ["--", *raw[2:]]
+    else:
+        args = list(rest)
+    prog = f"{ctx.command_path} {spec}"
     # The [video] options come from every temporal method's parameters, which means importing
     # the video and stroke rooms (~0.2 s): a photo run does without them, and is parsed again
     # with them when its input turns out to be a video, its help is asked for, or an option
     # is unknown (a video option given for a photo then gets the message that says so).
-    full = any(a in ("-h", "--help") for a in args)
+    full = any(a in ("-h", "--help") for a in _options_part(args))
     try:
         _technique_command(tech, preset, ctx.obj, video=full).main(
             args=args, prog_name=prog, standalone_mode=False, obj=ctx.obj)
-    except (_NeedsVideo, click.NoSuchOption):
+    except (_NeedsVideo, click.NoSuchOption) as exc:
         if full:
-            raise
-        _technique_command(tech, preset, ctx.obj, video=True).main(
-            args=args, prog_name=prog, standalone_mode=False, obj=ctx.obj)
+            raise _dashed_file(exc, args) from None
+        try:
+            _technique_command(tech, preset, ctx.obj, video=True).main(
+                args=args, prog_name=prog, standalone_mode=False, obj=ctx.obj)
+        except click.NoSuchOption as again:
+            raise _dashed_file(again, args) from None
+
+
+def _dashed_file(exc: Exception, args: list[str]) -> Exception:
+    """A NoSuchOption that is really a file whose name starts with a dash says how to give it."""
+    import os
+
+    if isinstance(exc, click.NoSuchOption):
+        for arg in _options_part(args):
+            if arg.startswith("-") and os.path.exists(arg):
+                exc.message = (f"no such option {arg!r}; to name the file {arg!r}, end the "
+                               f"options first: brushwork run NAME [OPTIONS] -- {arg} ...")
+                exc.possibilities = None
+                break
+    return exc
 
 
 class _NeedsVideo(Exception):
@@ -169,7 +217,7 @@ def _technique_command(tech, preset: str | None, mode: Mode, *,
                      help="TOML file of the request: parameter values (top-level keys or a "
                           "[params] table), seed, [svg], [video] (see `brushwork show NAME "
                           "--json`)."),
-        option_for(RenderRequest.info("seed")),
+        _seed_option(),
         *parameter_options(tech.params),
         *guide_options(tech.guides),
         *request_opts.options,
@@ -178,9 +226,21 @@ def _technique_command(tech, preset: str | None, mode: Mode, *,
            "options.\n\nINPUT may also be a video, a folder of frames or a pattern such as "
            "frames/%05d.png; OUTPUT is then a video (.mp4, .mov) or a folder/pattern of PNGs, "
            "and the [video] options apply.")
-    return click.Command(tech.name, params=params, callback=callback, help=doc,
+    return BrushworkCommand(tech.name, params=params, callback=callback, help=doc,
                          context_settings={"help_option_names": ["-h", "--help"],
                                            "max_content_width": 100})
+
+
+def _seed_option() -> click.Option:
+    """``--seed INT|random``: the request's seed field; when it is not given (nor in a
+    --config), the command passes 0, so the same command gives the same picture."""
+    from ..request import RenderRequest
+
+    info = RenderRequest.info("seed")
+    return click.Option(["--seed", "seed"], type=SEED, default=None,
+                        help=f"{info.description.split(' (')[0]}: the same seed gives the same "
+                             "picture; 'random' draws one and prints it on stderr. [allowed: "
+                             "integer >= 0 or random; default: 0]")
 
 
 def _run(tech, preset, input: str, output: str, config, seed, values, guides, given,
@@ -195,6 +255,7 @@ def _run(tech, preset, input: str, output: str, config, seed, values, guides, gi
         method = video.pop("__method__", None)
     spec = tech.name + (f":{preset}" if preset else "")
     layers = load_request_config(config) if config else None
+    seed = choose_seed(seed, mode, layers)
     if method is not None:  # a method's options for another method: say which applies
         chosen = RenderRequest.build(spec, config=layers, video={
             k: v for k, v in video.items() if k != "temporal_params"}).video.temporal
@@ -230,9 +291,10 @@ def _run(tech, preset, input: str, output: str, config, seed, values, guides, gi
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path),
               default=Path("brushwork-demo"), show_default=True,
               help="Folder for the input, the result and a side-by-side picture.")
-@click.option("--seed", type=click.IntRange(min=0), default=0, show_default=True)
+@click.option("--seed", type=SEED, default=0, show_default=True,
+              help="Seed of stochastic techniques ('random': draw one and print it).")
 @click.pass_obj
-def demo_command(mode: Mode, spec: str, out_dir: Path, seed: int) -> None:
+def demo_command(mode: Mode, spec: str, out_dir: Path, seed) -> None:
     """Stylize a photo bundled with scikit-image (the astronaut) and save it in --out."""
     import numpy as np
     from skimage import data
@@ -246,6 +308,7 @@ def demo_command(mode: Mode, spec: str, out_dir: Path, seed: int) -> None:
     from ..runner import make_folder
 
     make_folder(out_dir)
+    seed = choose_seed(seed, mode)
     photo = as_float32(data.astronaut())
     bar = ProgressBar(mode.quiet)
     try:
@@ -266,3 +329,4 @@ def demo_command(mode: Mode, spec: str, out_dir: Path, seed: int) -> None:
 
 from . import coherence  # noqa: E402,F401  (registers `brushwork coherence`)
 from . import gallery  # noqa: E402,F401  (registers `brushwork gallery`)
+from . import warmup  # noqa: E402,F401  (registers `brushwork warmup`)

@@ -1,15 +1,25 @@
 """The ``brushwork`` command.
 
 Errors are caught once, here: a :class:`~brushwork.errors.BrushworkError` or a usage error prints
-one line on stderr and exits with 2; Ctrl-C exits with 130; anything else is a bug and exits with
-1 (``--traceback`` prints the whole story).  Heavy modules (numba, OpenCV) load only when a
+one line on stderr and exits with 2; Ctrl-C exits with 130 and SIGTERM (``kill``, a job
+scheduler, ``timeout``) with 143 (128 + the signal's number, as a shell reports it), each with
+one line; anything else is a bug and exits with 1 (``--traceback`` prints the whole story).
+
+SIGTERM is handled like Ctrl-C: while a command runs, the signal raises :class:`Terminated` in
+the main thread, so the same clean-up runs on the way out (an atomic write removes its
+temporary file, a video render leaves its job folder resumable) and nothing is left half-written
+at the output path.  :class:`Terminated` derives from :class:`BaseException`, not
+:class:`Exception`, so no ``except Exception`` on the way swallows it.  Heavy modules (numba, OpenCV) load only when a
 command needs them, so ``brushwork --help`` is instant.
 """
 
 from __future__ import annotations
 
+import contextlib
 import enum
+import signal
 import sys
+import threading
 
 import click
 
@@ -22,16 +32,46 @@ class ExitCode(enum.IntEnum):
     OK = 0
     INTERNAL_ERROR = 1
     BAD_INPUT = 2  # bad usage, bad parameter, bad file
-    INTERRUPTED = 130
+    INTERRUPTED = 130  # Ctrl-C: 128 + SIGINT
+    TERMINATED = 143  # SIGTERM: 128 + SIGTERM
+
+
+class Terminated(BaseException):
+    """Raised in the main thread when the process receives SIGTERM during a command."""
+
+
+def _terminate(signum, frame):
+    signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not cut the clean-up
+    raise Terminated
+
+
+@contextlib.contextmanager
+def _sigterm_raises():
+    """SIGTERM raises :class:`Terminated` inside the block (main thread only: elsewhere, as
+    when a test runs the command in a worker thread, signals cannot be caught)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _terminate)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def main(argv: list[str] | None = None) -> int:
     """Entry point of the console script; returns (and exits with) the exit code."""
     args = list(sys.argv[1:] if argv is None else argv)
-    show_traceback = "--traceback" in args
+    show_traceback = "--traceback" in (args[:args.index("--")] if "--" in args else args)
     code = ExitCode.OK
     try:
-        cli.main(args=args, prog_name="brushwork", standalone_mode=False)
+        with _sigterm_raises():
+            rv = cli.main(args=args, prog_name="brushwork", standalone_mode=False)
+        if isinstance(rv, int) and not isinstance(rv, bool):  # ctx.exit(n): click returns n
+            code = rv
+    except Terminated:
+        click.echo("brushwork: terminated", err=True)
+        code = ExitCode.TERMINATED
     except click.exceptions.Exit as exc:
         code = exc.exit_code
     except click.exceptions.Abort:
@@ -68,4 +108,4 @@ def _one_line(text: str) -> str:
     return " ".join(text.split())
 
 
-__all__ = ["cli", "main", "ExitCode", "Mode", "DEFAULT_DEMO"]
+__all__ = ["cli", "main", "ExitCode", "Terminated", "Mode", "DEFAULT_DEMO"]
