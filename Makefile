@@ -1,10 +1,11 @@
 # The two commands of the README: `make demo` and `make test`. Each sets up .venv itself.
+# `make gallery` remakes the README's pictures (docs/gallery/) from the registry.
 PYTHON ?= $(shell command -v python3.11 || command -v python3)
 VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test bench clean
+.PHONY: demo test bench gallery clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV)
@@ -19,11 +20,19 @@ $(STAMP): pyproject.toml | $(BIN)/python
 	$(BIN)/python -c "import cv2, pykuwahara; assert hasattr(cv2, 'xphoto'), 'cv2.xphoto missing'"
 	touch $(STAMP)
 
+# The demo, then every numba kernel compiled into the cache (brushwork warmup, both cores):
+# no later first run of a technique waits for its kernels.
 demo: $(STAMP)
 	$(BIN)/brushwork demo --out brushwork-demo
+	$(BIN)/brushwork warmup
 
 test: $(STAMP)
 	$(BIN)/python -m pytest -q
+
+# The README's before/after pictures: one small JPEG per technique; kept under 3 MB in all.
+gallery: $(STAMP)
+	$(BIN)/brushwork gallery --readme docs/gallery
+	@kb=$$(du -sk docs/gallery | cut -f1); echo "docs/gallery: $$kb KB"; test $$kb -lt 3072
 
 bench: $(STAMP)
 	$(BIN)/python benchmarks/run.py --write BENCHMARKS.md
