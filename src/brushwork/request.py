@@ -408,10 +408,10 @@ def load_request_config(path) -> dict[str, Any]:
     """A config file as request layers: ``{"params": ..., "seed": ..., "video": ...}``.
 
     The file is TOML: the technique's parameters as top-level keys or in a ``[params]``
-    table; optionally ``seed``, ``[svg]``, ``[output]`` and ``[video]`` (with ``[video.encoder]``,
-    ``[video.driver]``, ``[video.cuts]`` and ``[video.temporal_params]``), the same structure
-    as a request's JSON dump.  Refused before reading: anything but a regular file, or one
-    over 1 MiB (a config is a few lines).
+    table; optionally ``seed``, ``[svg]``, ``[output]`` and ``[video]`` (with
+    ``[video.encoder]``, ``[video.driver]``, ``[video.cuts]`` and ``[video.temporal_params]``),
+    the same structure as a request's JSON dump.  Refused before reading: anything but a
+    regular file, or one over 1 MiB (a config is a few lines).
     """
     import os
     import stat

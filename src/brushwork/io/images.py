@@ -398,7 +398,8 @@ def write_image(path, image, *, alpha=None, bit_depth: int | str = 8, quality: i
     out, fmt = check_output_path(path, source=source, overwrite=overwrite)
     where = f"cannot write {quote_path(path)}"
     if bit_depth not in (8, 16, "float") or isinstance(bit_depth, bool):
-        raise InputError(f"{where}: bit_depth must be 8 or 16 (or 'float' for TIFF), got {bit_depth!r}")
+        raise InputError(f"{where}: bit_depth must be 8 or 16 (or 'float' for TIFF), got "
+                         f"{bit_depth!r}")
     if bit_depth == 16 and fmt not in ("png", "tiff"):
         raise InputError(f"{where}: {_NAMES[fmt]} cannot store 16 bits; use .png or .tif")
     if bit_depth == "float" and fmt != "tiff":
