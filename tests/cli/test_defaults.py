@@ -120,7 +120,8 @@ def test_a_boolean_takes_the_flag_form_and_the_values_show_prints(tmp_path, smal
 def test_show_prints_boolean_values_the_command_takes(tmp_path, small_png):
     r = run("show", "hertzmann")
     row = next(line for line in r.out.splitlines() if "--brush-texture" in line)
-    assert "true, false" in row
+    cells = [c.strip() for c in row.split("│")]
+    assert "true, false" in cells and ("true" in cells or "false" in cells)  # default as taken
     for value in ("true", "false"):
         r = run("-q", "run", "hertzmann", small_png, tmp_path / f"{value}.png",
                 "--brush-texture", value)

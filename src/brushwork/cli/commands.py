@@ -17,7 +17,7 @@ import click
 
 from .app import (SEED, DEFAULT_DEMO, BrushworkCommand, Mode, ProgressBar, choose_seed,
                   stderr_console, cli)
-from .options import collect_overrides, guide_options, parameter_options
+from .options import collect_overrides, guide_options, parameter_options, show_value
 
 def _registry():
     from .. import registry
@@ -91,7 +91,7 @@ def show_command(spec: str, as_json: bool) -> None:
     for info in tech.params.describe():
         default = values.get(info.name, info.default)
         symbol = f"[bold]{info.symbol}[/bold]: " if info.symbol else ""
-        table.add_row("--" + info.name.replace("_", "-"), info.type_name, str(default),
+        table.add_row("--" + info.name.replace("_", "-"), info.type_name, show_value(default),
                       info.allowed, symbol + info.description)
     console.print(table)
     if tech.guides:

@@ -13,7 +13,7 @@ import click
 from ..params import Params, ParamInfo
 
 __all__ = ["parameter_options", "option_for", "guide_options", "collect_overrides", "option_name",
-           "help_text"]
+           "help_text", "show_value"]
 
 
 def option_name(name: str) -> str:
@@ -23,13 +23,14 @@ def option_name(name: str) -> str:
 
 def help_text(info: ParamInfo) -> str:
     """Description plus allowed values, default and the paper's symbol."""
-    bits = [f"allowed: {info.allowed}", f"default: {_show(info.default)}"]
+    bits = [f"allowed: {info.allowed}", f"default: {show_value(info.default)}"]
     if info.symbol:
         bits.append(f"paper: {info.symbol}")
     return f"{info.description} [{'; '.join(bits)}]"
 
 
-def _show(value: Any) -> str:
+def show_value(value: Any) -> str:
+    """A value as the command line takes it: ``true``/``false``, ``1.5``, ``8``."""
     if isinstance(value, bool):
         return "true" if value else "false"
     return f"{value:g}" if isinstance(value, float) else str(value)
