@@ -108,14 +108,14 @@ def warm_up(clip) -> None:
             render_video(painter, short, _TMP / "warm-out.mp4", temporal=method, seed=1)
 
 
-def table(n: int = 40) -> list[dict]:
+def table(n: int = 40, painters=PAINTERS, methods=METHODS) -> list[dict]:
     rows = []
     all_clips = clips(n)
     warm_up(next(iter(all_clips.values())))
     for clip_name, clip in all_clips.items():
-        for painter in PAINTERS:
+        for painter in painters:
             base = measure(painter, "per-frame", clip)
-            for method in METHODS:
+            for method in methods:
                 m = measure(painter, method, clip)
                 bar = max(1.5 * base["stale"], base["stale"] + 0.02)
                 rows.append({"clip": clip_name, "painter": painter, "method": method,
@@ -144,9 +144,11 @@ HEADER = ("| clip | painter | method | warping error / per-frame | stale share |
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--frames", type=int, default=40)
+    ap.add_argument("--painter", action="append", choices=PAINTERS, help="only these")
+    ap.add_argument("--method", action="append", choices=METHODS, help="only these")
     args = ap.parse_args()
     print(HEADER)
-    rows = table(args.frames)
+    rows = table(args.frames, args.painter or PAINTERS, args.method or METHODS)
     passed = sum(r["coherent"] and r["faithful"] for r in rows)
     print(f"\n{passed} of {len(rows)} painter x method x clip cases clear both bars")
 

@@ -128,6 +128,20 @@ def process_timings(repeat: int) -> list[str]:
     return rows
 
 
+KEPT = "<!-- the sections below are written by hand or by other scripts; make bench keeps them -->"
+
+
+def _kept(path: Path) -> str:
+    """The part of an existing report from the :data:`KEPT` marker on (analyses, quality
+    tables of other benchmarks), so that rewriting the timings does not drop them."""
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError:
+        return ""
+    at = text.find(KEPT)
+    return "" if at < 0 else "\n" + text[at:]
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--write", type=Path, help="write the markdown report to this file")
@@ -166,7 +180,7 @@ def main() -> None:
               "faster than `cv2.stylization`; `brushwork run abstraction` on a 1 MP photo under 2 s "
               "with a warm numba cache.", ""]
     if args.write and args.only is None:  # a partial run never overwrites the report
-        args.write.write_text("\n".join(lines))
+        args.write.write_text("\n".join(lines) + _kept(args.write))
 
 
 if __name__ == "__main__":
