@@ -171,11 +171,15 @@ def test_paint_stays_inside_the_bounds():
 
 
 def test_bristles_streak_along_the_stroke():
-    s = _one([(5, 20), (75, 20)], 12.0, shape=(40, 80))
+    # mid-tone paint (black paint stays black: tests/strokes/test_paint_look.py); the streaks'
+    # contrast grows from the head to the tail, their pattern across the stroke stays the same
+    s = _one([(5, 20), (75, 20)], 12.0, shape=(40, 80)).replace(color=[(0.6, 0.45, 0.3)])
     img = render_strokes(s, canvas=1.0, seed=5)[..., 0]
     inner = img[12:29, 20:60]  # inside the stroke, away from the caps
-    assert inner.std(axis=0).mean() > 0.03  # varies across the stroke
-    assert inner.std(axis=1).max() < 1e-5   # constant along it
+    assert inner.std(axis=0).mean() > 0.01  # varies across the stroke
+    dev = inner - inner.mean(axis=0)
+    assert np.corrcoef(dev[:, 0], dev[:, -1])[0, 1] > 0.99  # the same streaks all along
+    assert dev[:, -1].std() > dev[:, 0].std() * 1.1         # stronger towards the tail
     assert render_strokes(s, canvas=1.0, seed=6)[..., 0][12:29, 20:60].tolist() != inner.tolist()
 
 

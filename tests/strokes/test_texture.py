@@ -69,10 +69,12 @@ def test_bristle_tables():
     np.testing.assert_array_equal(a, bristle_table(1))
     assert not np.array_equal(a, b)
     t = texture_table(1, strength=0.6, shade=0.1, ridge=0.5)
-    assert t.shape == (N_PROFILES, N_BINS * SUB_BINS, 3)
+    assert t.shape == (N_PROFILES, N_BINS * SUB_BINS, 4)
     np.testing.assert_allclose(t[:, ::SUB_BINS, 2], 0.5 * a, atol=1e-6)  # interpolated between bristles
     assert 0.4 - 1e-6 <= t[..., 0].min() and t[..., 0].max() <= 1 + 1e-6
-    assert 0.75 - 1e-6 <= t[..., 1].min() and t[..., 1].max() <= 1.25 + 1e-6
+    assert 0.75 - 5e-3 <= t[..., 1].min() and t[..., 1].max() <= 1.25 + 5e-3  # clipped tones, re-centred
+    np.testing.assert_allclose(t[..., 1].mean(axis=1), 1.0, atol=1e-5)  # streaks average to the paint
+    assert 0 <= t[..., 3].min() and t[..., 3].max() <= 1 and (t[..., 3] > 0).mean() > 0.1  # dryness
 
 
 def test_texture_keys_are_a_function_of_id_and_seed():

@@ -85,7 +85,7 @@ def _store_halfplane(table, k, col, nx, ny, c):
 
 
 @parallel_kernel
-def segment_table(vx, vy, voff, rad, height, width, table, sint):
+def segment_table(vx, vy, voff, rad, height, width, table, sint, arc):
     """Per polyline segment: geometry and the half-planes bounding the pixels it must evaluate.
 
     A stroke's coverage is a function of the distance to its nearest segment.  Each segment
@@ -97,7 +97,8 @@ def segment_table(vx, vy, voff, rad, height, width, table, sint):
     (``L >= R (tan(theta_a / 2) + tan(theta_b / 2))``); at a joint where that fails for either
     segment, both evaluate their whole capsule there, so the minimum stays exact on tight turns.
     Also writes each stroke's ``sint`` record: first vertex, segment count and row range
-    (``ylo > yhi`` for strokes off the canvas).
+    (``ylo > yhi`` for strokes off the canvas), and *arc*: the arc length from the stroke's
+    first vertex at every vertex.
     """
     for s in prange(voff.size - 1):
         v0 = voff[s]
@@ -116,6 +117,7 @@ def segment_table(vx, vy, voff, rad, height, width, table, sint):
         hi = floor_int(min(max(ymax + reach, -2.0), height + 1.0))
         sint[s, 0] = v0
         sint[s, 1] = last - v0
+        arc[v0] = 0.0
         if xmax + reach < 0 or xmin - reach > width - 1 or hi < 0 or lo > height - 1:
             sint[s, 2] = 0
             sint[s, 3] = -1
@@ -133,6 +135,7 @@ def segment_table(vx, vy, voff, rad, height, width, table, sint):
             row[UY] = dy * inv
             row[LEN] = length if ok else np.float32(0.0)
             row[INV_UY] = np.float32(1.0) if ok else np.float32(0.0)
+            arc[k + 1] = arc[k] + row[LEN]
         for k in range(v0, last):  # CR_LO temporarily holds "bisector clipping is valid"
             valid = table[k, INV_UY] > 0
             t = 0.0
@@ -225,18 +228,23 @@ def _coverage(d, r):
 
 
 @parallel_kernel
-def rasterize(planes, table, sint, sflt, band_ptr, band_items, band_perm, band_rows, texture, inv_bin, thickness, textured, with_height, with_alpha):
+def rasterize(planes, table, sint, sflt, band_ptr, band_items, band_perm, band_rows, texture, inv_bin, thickness,
+              arc, head, fray, tone_max, textured, with_height, with_alpha):
     """Composite strokes over ``planes`` (``R, G, B[, height][, alpha]`` x H x W), in place.
 
     Per band and stroke: every segment writes the squared distance of the pixels of its quad
     (rows of the band) into a band buffer, keeping the minimum, so a stroke never overlaps itself;
     then each row is composited (and the buffer reset to "far") with ``a = coverage * opacity`` (:func:`_coverage`).  A stroke is
     ``sint[s] = (first vertex, segments, ylo, yhi)`` and ``sflt[s] = (r, opacity, R, G, B, toff,
-    tprof)``; the records of strokes a few places ahead in the band are prefetched (the strokes of
+    tprof, L)``; the records of strokes a few places ahead in the band are prefetched (the strokes of
     a band are scattered through memory, and waiting for them cost a quarter of the time).  With
-    *textured*, the signed distance ``u`` picks the entry ``(u + R) * inv_bin + toff`` (wrapped)
-    of the stroke's row ``tprof`` of *texture*: (opacity factor, colour factor, ridge height) of
-    its bristle there.  ``with_height`` composites the stroke's height (a ``thickness`` plateau
+    *textured*, the signed distance ``u`` to the nearest segment's line picks the entry
+    ``(u + R) * inv_bin + toff`` (wrapped) of the stroke's row ``tprof`` of *texture*: (opacity
+    factor, tone factor, ridge height, dryness) of its bristle there, and the arc length ``s``
+    along the stroke (*arc* at the segment's start plus the projection on it; ``sflt[s, 7]`` is
+    the stroke's length ``L``) scales the tone from *head* at the head to 1 at the tail and ends
+    the bristle ``dryness * fray * min(r, L / 2)`` before the tip; *tone_max* is the largest
+    ``|tone factor - 1|`` of the table.  ``with_height`` composites the stroke's height (a ``thickness`` plateau
     falling off over the outer third of the radius, plus the ridges) into plane 3, ``with_alpha``
     the coverage into the last plane.
     """
@@ -257,9 +265,11 @@ def rasterize(planes, table, sint, sflt, band_ptr, band_items, band_perm, band_r
         wp = (W + 15) // 16 * 16
         if wp % 64 == 0:
             wp += 16
-        buf = np.full(2 * band_rows * wp + 48, _FAR, dtype=np.float32)
+        n_buf = 3 if textured else 1
+        buf = np.full(n_buf * (band_rows * wp + 48), _FAR, dtype=np.float32)
         dist = buf[:band_rows * wp].reshape((band_rows, wp))  # kept at _FAR between strokes
-        side = buf[band_rows * wp + 48:].reshape((band_rows, wp))
+        side = buf[band_rows * wp + 48:2 * band_rows * wp + 48].reshape((band_rows, wp)) if textured else dist
+        along = buf[2 * (band_rows * wp + 48):3 * band_rows * wp + 96].reshape((band_rows, wp)) if textured else dist
         row_lo = np.empty(band_rows, dtype=np.int64)
         row_hi = np.empty(band_rows, dtype=np.int64)
         first = band_ptr[b]
@@ -294,6 +304,7 @@ def rasterize(planes, table, sint, sflt, band_ptr, band_items, band_perm, band_r
                 ux = seg[UX]
                 uy = seg[UY]
                 length = seg[LEN]
+                arc0 = arc[v0 + j] if textured else zero
                 for y in range(j0, j1 + 1):
                     il, ih = _row_span(seg, end, np.float32(y), W)
                     if il > ih:
@@ -308,12 +319,14 @@ def rasterize(planes, table, sint, sflt, band_ptr, band_items, band_perm, band_r
                         for x in range(ih - il + 1):
                             xi = base + np.uint64(x)
                             px = px0 + np.float32(x)
-                            t = min(max(px * ux + e * uy, zero), length)
+                            tu = px * ux + e * uy
+                            t = min(max(tu, zero), length)
                             qx = px - t * ux
                             qy = e - t * uy
                             d2 = qx * qx + qy * qy
                             nearer = d2 < dist[yy, xi]
                             side[yy, xi] = px * uy - e * ux if nearer else side[yy, xi]
+                            along[yy, xi] = arc0 + tu if nearer else along[yy, xi]
                             dist[yy, xi] = min(d2, dist[yy, xi])
                     else:
                         for x in range(ih - il + 1):
@@ -331,6 +344,30 @@ def rasterize(planes, table, sint, sflt, band_ptr, band_items, band_perm, band_r
             cb = sflt[s, 4]
             t0 = sflt[s, 5]
             tex = texture[np.uint64(sflt[s, 6])]
+            # a streak's colour offset per unit of tone: proportional to the colour for dark
+            # paint, to its distance from white for light paint (w = max channel squared), scaled
+            # down where the largest tone would leave [0, 1], so streaks never clip and average
+            # to the paint's own colour (black and white paint stay put)
+            w = max(cr, max(cg, cb))
+            w *= w
+            dr = (one - w) * cr + w * (one - cr)
+            dg = (one - w) * cg + w * (one - cg)
+            db = (one - w) * cb + w * (one - cb)
+            fit = one
+            if tone_max * dr > min(cr, one - cr):
+                fit = min(fit, min(cr, one - cr) / (tone_max * dr))
+            if tone_max * dg > min(cg, one - cg):
+                fit = min(fit, min(cg, one - cg) / (tone_max * dg))
+            if tone_max * db > min(cb, one - cb):
+                fit = min(fit, min(cb, one - cb) / (tone_max * db))
+            dr *= fit
+            dg *= fit
+            db *= fit
+            tip = sflt[s, 7] + r  # arc length of the tail's tip
+            inv_span = one / (tip + r)
+            dry = fray * min(r, np.float32(0.5) * sflt[s, 7])  # how far from the tip dry bristles stop
+            inv_dry = np.float32(4.0) / dry if dry > 0 else zero
+            dry_reach = np.float32(1.25) * dry
             for y in range(nrows):  # composite, row by row (indices unsigned: no wraparound code)
                 hl = lo_rows[y]
                 hr = hi_rows[y]
@@ -348,13 +385,20 @@ def rasterize(planes, table, sint, sflt, band_ptr, band_items, band_perm, band_r
                     gg = cg
                     bb = cb
                     if textured:
-                        u = d if side[yy, xi] >= 0 else -d
-                        i = np.uint64((u + reach) * inv_bin + t0) & mask
-                        a *= tex[i, 0]
-                        sh = tex[i, 1]
-                        rr = min(cr * sh, one)
-                        gg = min(cg * sh, one)
-                        bb = min(cb * sh, one)
+                        # across-stroke position: signed distance to the nearest segment's line,
+                        # so streaks run straight on through the caps (the tip of a flat brush)
+                        i = np.uint64((side[yy, xi] + reach) * inv_bin + t0) & mask
+                        # along the stroke: streaks grow from the loaded head to the tail, where
+                        # the driest bristles run out of paint before the tip (a ragged end)
+                        sa = along[yy, xi]
+                        fa = tex[i, 0]
+                        if tip - sa < dry_reach:  # fade out over dry / 4 before the bristle's end, dry q from the tip
+                            fa *= min(max((tip - sa - dry * tex[i, 3]) * inv_dry, zero), one)
+                        a *= fa
+                        k = (tex[i, 1] - one) * (head + (one - head) * min(max((sa + r) * inv_span, zero), one))
+                        rr = cr + k * dr
+                        gg = cg + k * dg
+                        bb = cb + k * db
                     planes[0, py, xi] += a * (rr - planes[0, py, xi])
                     planes[1, py, xi] += a * (gg - planes[1, py, xi])
                     planes[2, py, xi] += a * (bb - planes[2, py, xi])

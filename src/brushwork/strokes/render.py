@@ -46,6 +46,7 @@ __all__ = ["RenderParams", "Raster", "rasterize", "render_strokes"]
 
 _THICKNESS = 0.4  # height of a stroke's paint layer, in height-field units
 _RIDGE = 0.6      # height of the bristle ridges on top of it
+_HEAD = 0.5       # streak contrast at a stroke's head (a loaded brush), relative to its tail
 
 
 class RenderParams(Params):
@@ -57,10 +58,12 @@ class RenderParams(Params):
     brush_texture: bool = param(True, "Paint bristle streaks along every stroke instead of flat colour.")
     bristle_width: float = param(1.0, "Width of one bristle streak across a stroke, in pixels.",
                                  ge=0.5, le=8.0, unit="px")
-    bristle_strength: float = param(0.6, "How much thinner the paint is between bristles (0 none, 1 bare).",
+    bristle_strength: float = param(0.6, "How much thinner the paint of the driest bristles is (0 none, 1 bare).",
                                     ge=0.0, le=1.0)
     bristle_shade: float = param(0.08, "Lightness variation of the paint from bristle to bristle.",
                                  ge=0.0, le=0.5)
+    bristle_fray: float = param(0.75, "How far before a stroke's tip its driest bristles run out of paint, "
+                                "in brush radii (0: every bristle reaches the tip).", ge=0.0, le=4.0)
     paint_texture: bool = param(False, "Light the painting as a relief of paint (Hertzmann 2002).")
     height_scale: float = param(1.5, "Strength of the paint relief in the bump mapping.",
                                 ge=0.0, le=10.0)
@@ -157,7 +160,8 @@ def _paint(strokes, p: RenderParams, canvas, seed, window, with_alpha: bool, wit
         vy -= np.float32(y0)
     table = _aligned((len(vx), _render_kernels.TABLE_COLUMNS), np.float32)
     sint = _aligned((n, 4), np.int64)
-    _render_kernels.segment_table(vx, vy, voff, strokes.radius, h, w, table, sint)
+    arc = np.empty(len(vx), np.float32)
+    _render_kernels.segment_table(vx, vy, voff, strokes.radius, h, w, table, sint, arc)
 
     band_rows = max(4, min(32, h // 16))  # >= 16 bands: work to share between the threads
     n_bands = -(-h // band_rows)
@@ -167,15 +171,15 @@ def _paint(strokes, p: RenderParams, canvas, seed, window, with_alpha: bool, wit
         texture = texture_table(int(seed), p.bristle_strength, p.bristle_shade, _RIDGE)
         prof, toff = stroke_texture_keys(strokes.id, int(seed))
     else:
-        texture = np.ones((1, N_BINS * SUB_BINS, 3), np.float32)
+        texture = np.ones((1, N_BINS * SUB_BINS, 4), np.float32)
         prof, toff = np.zeros(n, np.int64), np.zeros(n, np.float32)
     sflt = _aligned((n, 8), np.float32)
     sflt[:, 0], sflt[:, 1], sflt[:, 2:5] = strokes.radius, strokes.opacity, strokes.color
-    sflt[:, 5], sflt[:, 6], sflt[:, 7] = toff, prof, 0
+    sflt[:, 5], sflt[:, 6], sflt[:, 7] = toff, prof, arc[voff[1:] - 1]
     f = np.float32
     _render_kernels.rasterize(planes, table, sint, sflt, ptr, items, perm.astype(np.int64), band_rows,
-                       texture, f(SUB_BINS / p.bristle_width),
-                       f(_THICKNESS), bool(p.brush_texture), bool(with_height), bool(with_alpha))
+                              texture, f(SUB_BINS / p.bristle_width), f(_THICKNESS), arc,
+                              f(_HEAD), f(p.bristle_fray), f(np.abs(texture[..., 1] - 1).max()), bool(p.brush_texture), bool(with_height), bool(with_alpha))
     return planes
 
 

@@ -4,12 +4,29 @@
 its path where bristles carried more or less paint.  Each stroke gets a 1-D *bristle profile*
 across its width: one of :data:`N_PROFILES` random profiles of :data:`N_BINS` bristles
 (:func:`bristle_table`), drawn once per render seed, picked and offset by a hash of the stroke's
-``id``.  The profile value ``b`` in [0, 1] at a pixel's signed distance from the stroke's centre
-line thins the paint (opacity times ``1 - strength (1 - b)^2``) and shades its colour (lighter and
-darker streaks, :func:`texture_table`).
-Because ``u`` is the signed distance to the curve, the streaks follow the stroke and curl round
-its caps like the tip of a round brush.  The profile depends only on the render seed and the
-stroke id, so editing, reordering or re-rendering a StrokeSet keeps each stroke's look.
+``id``.  A bristle has a *tone* ``z`` (zero-mean, unit variance, no broad bands) and a *load*
+``b`` (``0.75 + 0.25 z``).  At a pixel, the bristle is looked up at the signed distance to the
+nearest segment's *line* (not to the segment), so streaks run straight along the stroke and on
+through its round caps, as the bristles of a flat brush do, instead of curling round the caps in
+rings (which read as a tube).  What a bristle does (:func:`texture_table`):
+
+* **tone**: the paint's colour moves by ``shade * z`` times its headroom,
+  ``(1 - w) c + w (1 - c)`` per channel with ``w`` the square of the paint's largest channel:
+  in proportion to the colour for dark paint (hue kept, black stays black) and to its distance
+  from white for light paint (white stays white), scaled down for the rare saturated paint where
+  the largest shift would leave [0, 1].  The shift never clips and averages to zero, so a
+  textured stroke keeps its flat colour on average, and dark paint shows its streaks at their
+  relative contrast, never as grey stripes on black.
+* **along the stroke**: the streaks' contrast grows from half at the head (a loaded brush lays
+  even paint) to full at the tail, and the driest bristles (``z < -1/2``) run out of paint up to
+  ``fray * min(r, L / 2)`` before the tip (``L`` the stroke's length, ``r`` its radius): a ragged
+  tail instead of a stamped outline.
+* **dry gaps**: the driest bristles thin the paint a little (opacity times ``1 - strength g^2``,
+  ``g = max(0, 1 - 2 b)`` over a load blended with its neighbours); on average that is
+  ``strength`` times 1/300 of the coverage, so the paint below barely shows and the colour stays.
+
+The profile depends only on the render seed and the stroke id, so editing, reordering or
+re-rendering a StrokeSet keeps each stroke's look.
 
 **Fast Paint Texture** (Hertzmann, NPAR 2002).  Every stroke also renders a height map into a
 height field of the painting, composited like its colour (the "over" operator with the stroke's
@@ -24,6 +41,13 @@ stroke's triangle strip; here the height texture is procedural (paint layer and 
 image files are needed and every stroke differs.  The lighting is normalised so that a flat
 height field leaves the colours unchanged (diffuse divided by its flat value, the flat specular
 level subtracted), so paint texture only adds relief and never tints or greys the painting.
+
+The bristle texture before this one thinned the paint by ``1 - 0.6 (1 - b)^2`` everywhere and
+multiplied its colour by the tone, looked up at the signed distance to the curve: dark paint on
+a light canvas let the canvas through every streak (dark paint turned into grey-striped "tar",
+its mean 6 to 25/255 lighter than flat paint) and the streaks ran round the caps parallel to the
+border, so that every stroke was outlined like a tube.  ``tests/strokes/test_paint_look.py``
+measures both.
 """
 
 from __future__ import annotations
@@ -46,39 +70,54 @@ _SALT = np.uint64(0x9E3779B97F4A7C15)
 
 
 def bristle_table(seed: int) -> np.ndarray:
-    """``(N_PROFILES, N_BINS)`` float32 bristle profiles in [0, 1] for render *seed*.
+    """``(N_PROFILES, N_BINS)`` float32 bristle loads in [0, 1] for render *seed*.
 
-    Most bristles of a loaded brush carry their full share of paint and a few carry little:
-    each bristle's load is ``1 - 0.9 v^2`` (``v`` uniform), so that thin streaks stand out of
-    full paint, times a gentle variation across the brush (a random sinusoid, +-15 %), and
-    neighbouring bristles are blended a little (1-6-1) so that a streak is never a single
-    aliased pixel column.
+    A load is ``0.75 + 0.25 z`` (clipped), ``z`` a bristle's *tone*: white noise blended with its
+    neighbours (1-2-1, so a streak is about two bristles wide and never one aliased pixel
+    column), high-passed (each bristle minus the mean of the nine around it: no broad light or
+    dark band across the brush, which read as a tube's shading) and scaled to unit variance.
+    Every row is zero-mean, so a stroke's streaks average to its own colour.
     """
+    return _tones_and_loads(seed)[1]
+
+
+def _tones_and_loads(seed: int) -> tuple[np.ndarray, np.ndarray]:
     rng = np.random.default_rng([int(seed), 0xB1A5])
-    load = 1.0 - 0.9 * rng.random((N_PROFILES, N_BINS)) ** 2
-    phase = rng.uniform(0, 2 * np.pi, (N_PROFILES, 1))
-    waves = rng.integers(1, 4, (N_PROFILES, 1))
-    load *= 0.85 + 0.15 * np.cos(2 * np.pi * waves * np.arange(N_BINS) / N_BINS + phase)
-    load = (np.roll(load, 1, axis=1) + 6.0 * load + np.roll(load, -1, axis=1)) / 8.0
-    return np.ascontiguousarray(np.clip(load, 0.0, 1.0), dtype=np.float32)
+    z = rng.standard_normal((N_PROFILES, N_BINS))
+    z = (np.roll(z, 1, axis=1) + 2.0 * z + np.roll(z, -1, axis=1)) / 4.0
+    z -= sum(np.roll(z, k, axis=1) for k in range(-4, 5)) / 9.0
+    z /= z.std(axis=1, keepdims=True)
+    load = np.clip(0.75 + 0.25 * z, 0.0, 1.0)
+    return z, np.ascontiguousarray(load, dtype=np.float32)
 
 
 def texture_table(seed: int, strength: float, shade: float, ridge: float) -> np.ndarray:
-    """``(N_PROFILES, N_BINS * SUB_BINS, 3)`` float32 per-entry factors for the rasterizer.
+    """``(N_PROFILES, N_BINS * SUB_BINS, 4)`` float32 per-entry factors for the rasterizer.
 
-    For bristle value ``b`` (the profile linearly interpolated at ``SUB_BINS`` points per
-    bristle): opacity factor ``1 - strength (1 - b)^2`` (full bristles opaque, the thin ones
-    thin), colour factor ``1 + shade (b - mean) / s``
-    (``s`` the profiles' standard deviation: lighter and darker streaks around the paint's colour)
-    and ridge height ``ridge * b``.
+    For bristle tone ``z`` and load ``b`` (see :func:`bristle_table`; linearly interpolated at
+    ``SUB_BINS`` points per bristle): opacity factor ``1 - strength g^2``, with the gap
+    ``g = max(0, 1 - 2 b')`` of the load blended with its neighbours (1-2-1; only the driest
+    bristles let the paint below show: on average ``strength`` times 1/300 of the coverage),
+    tone factor ``1 + shade clip(z, -2.5, 2.5)`` (re-centred; the rasterizer moves the paint's colour by
+    ``factor - 1`` times its headroom), ridge height ``ridge * b``, and dryness
+    ``q = clip(-z / 2 - 1/4, 0, 1)``: the bristle runs out of paint ``q`` times the fray length
+    before the stroke's tip.
     """
-    prof = bristle_table(seed).astype(np.float64)
+    z, load = _tones_and_loads(seed)
     t = np.arange(N_BINS * SUB_BINS) / SUB_BINS
     i0 = np.floor(t).astype(np.int64)
     fr = t - i0
-    b = prof[:, i0] * (1 - fr) + prof[:, (i0 + 1) % N_BINS] * fr
-    tone = (b - b.mean()) / max(float(b.std()), 1e-6)
-    out = np.stack([1 - strength * (1 - b) ** 2, 1 + shade * np.clip(tone, -2.5, 2.5), ridge * b], axis=2)
+    i1 = (i0 + 1) % N_BINS
+    b = load[:, i0] * (1 - fr) + load[:, i1] * fr
+    tone = z[:, i0] * (1 - fr) + z[:, i1] * fr
+    # dry gaps from the load blended once more with its neighbours: a gap a single bristle wide
+    # would alias into a dotted line on a curved stroke
+    bs = (np.roll(b, SUB_BINS, axis=1) + 2.0 * b + np.roll(b, -SUB_BINS, axis=1)) / 4.0
+    gap = np.maximum(0.0, 1.0 - 2.0 * bs)
+    dryness = np.clip(-0.5 * tone - 0.25, 0.0, 1.0)
+    tone = np.clip(tone, -2.5, 2.5)
+    tone -= tone.mean(axis=1, keepdims=True)  # the clipping's bias: streaks average to the paint exactly
+    out = np.stack([1 - strength * gap ** 2, 1 + shade * tone, ridge * b, dryness], axis=2)
     return np.ascontiguousarray(out, dtype=np.float32)
 
 
