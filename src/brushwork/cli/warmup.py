@@ -210,6 +210,14 @@ def warmup_command(mode: Mode, only: str | None, jobs: int | None, dry_run: bool
             "kernel is in numba's cache now", style="dim", highlight=False, soft_wrap=True)
 
 
+def _worker_start() -> None:
+    """A worker leaves Ctrl-C to the command (which stops the pool) rather than printing a
+    traceback of its own."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
 def _in_processes(tasks: list[Task], jobs: int, bar) -> float:
     """Run *tasks* in *jobs* fresh processes (spawned: no inherited numba or thread state),
     in order as processes come free; returns the seconds they spent compiling.  On an error,
@@ -217,7 +225,7 @@ def _in_processes(tasks: list[Task], jobs: int, bar) -> float:
     import multiprocessing
 
     compiled = 0.0
-    pool = multiprocessing.get_context("spawn").Pool(jobs)
+    pool = multiprocessing.get_context("spawn").Pool(jobs, initializer=_worker_start)
     try:
         for i, (label, _, c) in enumerate(pool.imap_unordered(run_task, tasks), 1):
             compiled += c
