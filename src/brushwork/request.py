@@ -171,10 +171,15 @@ class RunOptions(Params):
                          "job folder (a changed input or parameter starts over).")
     job_dir: str | None = param(None, "Job folder of a video render's finished chunks "
                                 "(default: hidden next to OUTPUT, removed when complete).")
-    debug_dir: str | None = param(None, "Also write an image render's intermediate fields "
-                                  "(orientation, flow, DoG response...) as PNGs into this folder.")
+    debug_dir: str | None = param(None, "Also write the intermediate fields (orientation, flow, "
+                                  "DoG response...; for video, of every shot's first and every "
+                                  "25th frame, with the motion, occlusion and stale masks) as "
+                                  "PNGs into this folder.")
     report: str | None = param(None, "Write a JSON report of the render (its request, frames, "
-                               "timings) to this file.")
+                               "cuts, shots, timings) to this file.")
+    coherence: bool = param(False, "Measure each shot's coherence and fidelity while rendering a "
+                            "video (warping error, flicker, shower door, stale share) into the "
+                            "report.")
 
 
 class RenderRequest(Params):

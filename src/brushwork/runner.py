@@ -116,19 +116,18 @@ def run_file(request: RenderRequest, input, output, *, options: RunOptions | Non
     check_name_length(output, "write")
     if is_video_input(input):
         _check_video_output(input, output)
-        if options.debug_dir is not None:
-            raise ParameterError("debug_dir (--debug-dir) is for images; it does not apply to "
-                                 "videos")
         from .video.driver import render
 
         result = render(request.for_video(), input, output, job_dir=options.job_dir,
-                        resume=options.resume, progress=progress)
+                        resume=options.resume, progress=progress,
+                        coherence=options.coherence, debug_dir=options.debug_dir)
     else:
         if request.video is not None:
             raise ParameterError(f"{input!r} is not a video, but the request has video settings")
-        if options.resume or options.job_dir is not None:
-            raise ParameterError("resume and job_dir (--resume, --job-dir) only apply to video "
-                                 "inputs (a video file, a folder of frames or a frame pattern)")
+        if options.resume or options.job_dir is not None or options.coherence:
+            raise ParameterError("resume, job_dir and coherence (--resume, --job-dir, "
+                                 "--coherence) only apply to video inputs (a video file, a "
+                                 "folder of frames or a frame pattern)")
         result = run_image(request, input, output, debug_dir=options.debug_dir,
                            progress=progress)
     if options.report is not None:

@@ -10,6 +10,7 @@ import subprocess
 from pathlib import Path
 
 import cv2
+import numpy as np
 import pytest
 
 import brushwork
@@ -160,8 +161,7 @@ def test_bad_video_inputs_are_one_line_errors(video, tmp_path):
              ([video, "OUT", "--temporal", "nope"], "Invalid value for '--temporal'"),
              ([video, "OUT", "--flow-blend-alpha", "3"], r"alpha.*0\.95"),
              ([video, "OUT", "--temporal", "per-frame", "--flow-blend-alpha", "0.5"],
-              "apply to --temporal flow-blend"),
-             ([video, "OUT", "--debug-dir", tmp_path / "dbg"], "debug-dir is for images")]
+              "apply to --temporal flow-blend")]
     for args, match in cases:
         out = tmp_path / "o.mp4"
         r = run("run", "abstraction", *[out if a == "OUT" else a for a in args])
@@ -198,3 +198,18 @@ def test_run_help_lists_the_video_options():
         assert flag in r.stdout
     r = run("coherence", "--help")
     assert r.returncode == 0 and "--json" in r.stdout and "--static-threshold" in r.stdout
+
+
+def test_debug_views_and_per_shot_coherence_of_a_video_run(video, tmp_path):
+    out, report, dbg = tmp_path / "o.mp4", tmp_path / "r.json", tmp_path / "dbg"
+    r = run("run", "abstraction", video, out, "--stop", "12", "--debug-dir", dbg,
+            "--coherence", "--report", report)
+    assert r.returncode == 0, r.stderr
+    names = {p.name for p in dbg.iterdir()}
+    assert {"00000-driver-frame.png", "00000-driver-stale.png"} <= names
+    shots = json.loads(report.read_text())["shots"]
+    assert shots[0]["coherence"]["frames"] == 12
+    png = write_image(tmp_path / "in.png", np.zeros((8, 8), np.float32))
+    one_line_error(run("run", "abstraction", png, tmp_path / "o.png", "--coherence"),
+                   "only appl(y|ies) to video inputs")
+

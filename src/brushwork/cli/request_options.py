@@ -26,7 +26,7 @@ __all__ = ["RequestOptions", "request_options"]
 _VIDEO = "[video] "
 _SVG = "[svg] "
 # RunOptions fields that only apply to one kind of input.
-_RUN_MEDIA = {"resume": "video", "job_dir": "video", "debug_dir": "image"}
+_RUN_MEDIA = {"resume": "video", "job_dir": "video", "coherence": "video"}
 
 
 def _tagged(info, name: str, tag: str) -> click.Option:
