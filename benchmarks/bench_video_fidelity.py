@@ -141,6 +141,12 @@ HEADER = ("| clip | painter | method | warping error / per-frame | stale share |
           "|---|---|---|---|---|---|---|---|---|")
 
 
+def cases():
+    """No timing rows for ``benchmarks/run.py``: this is a quality benchmark, run on its own
+    (its table is kept in BENCHMARKS.md below the marker that ``make bench`` preserves)."""
+    return iter(())
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--frames", type=int, default=40)
