@@ -266,19 +266,21 @@ def _readme(folder: Path, only, img, name: str, seed, mode: Mode, console) -> No
     entries, total = [], sum(len(readme_looks(t)) for t in techs)
     done = 0
     for tech in techs:
-        tiles, specs = [("photo", small)], []
+        tiles = [("photo", small)]
         for preset, aliases in readme_looks(tech):
             spec = _spec(tech, preset)
             result, seconds = _render(tech, preset, img, seed)
-            label = _look_label(tech, preset, aliases)
-            tiles.append((label, _fit(to_rgb(result), README_TILE)))
-            specs.append(label)
+            tiles.append((_look_label(tech, preset, aliases), _fit(to_rgb(result), README_TILE)))
             done += 1
             if not mode.quiet:
                 console.print(f"[{done}/{total}] {spec} ({seconds:.1f} s)", style="dim",
                               highlight=False)
         path = images.write_image(folder / f"{tech.name}.jpg", _sheet(tiles),
                                   quality=README_QUALITY)
-        entries.append((tech.name, tech.summary, specs))
         click.echo(str(path))
+    # the page shows every technique's picture in the folder (--only remakes some of them)
+    for tech in _techniques(None):
+        if (folder / f"{tech.name}.jpg").exists():
+            specs = [_look_label(tech, p, a) for p, a in readme_looks(tech)]
+            entries.append((tech.name, tech.summary, specs))
     atomic_write_text(folder / "README.md", _readme_page(entries, name))
