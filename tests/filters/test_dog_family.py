@@ -277,7 +277,8 @@ def test_technique_flips_with_the_image(chelsea):
         spec_iso = dict(method="isotropic")
         a = brushwork.stylize(chelsea[:, ::-1].copy(), spec, **spec_iso)
         b = brushwork.stylize(chelsea, spec, **spec_iso)[:, ::-1]
-        np.testing.assert_allclose(a, b, atol=1e-4)
+        # the bilateral prefilter sums its samples in another order once flipped (float rounding)
+        np.testing.assert_allclose(a, b, atol=1e-3)
 
 
 def test_inputs_are_not_modified():
@@ -318,11 +319,12 @@ def test_coherent_lines_are_black_on_white(coffee):
 
 
 def test_debug_views_show_flow_response_and_edges(astronaut):
-    for spec, want in [("dog", ["dog-response", "dog-edges"]),
-                       ("dog:flow", ["etf", "fdog-across", "fdog-response", "dog-edges"]),
-                       ("dog:separable", ["tensor-flow", "fdog-across", "fdog-response", "dog-edges"]),
-                       ("xdog", ["tensor-flow", "xdog-sharpened", "xdog"]),
-                       ("coherent-lines", ["etf", "fdog-response", "lines"])]:
+    for spec, want in [("dog", ["edge-prefilter", "dog-response", "dog-edges"]),
+                       ("dog:flow", ["etf", "edge-prefilter", "fdog-across", "fdog-response", "dog-edges"]),
+                       ("dog:separable", ["tensor-flow", "edge-prefilter", "fdog-across", "fdog-response",
+                                          "dog-edges"]),
+                       ("xdog", ["tensor-flow", "edge-prefilter", "xdog-sharpened", "xdog"]),
+                       ("coherent-lines", ["etf", "edge-prefilter", "fdog-response", "lines"])]:
         got = {}
         with debug.collecting(lambda name, pic: got.setdefault(name, pic)):
             brushwork.stylize(astronaut, spec)

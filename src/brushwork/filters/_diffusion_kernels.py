@@ -131,7 +131,7 @@ def curvature_step(src, dst, dt, eps, nx, ny, weight):
 
 
 @parallel_kernel
-def shock_step(src, guide, laplacian, dst, dt):
+def shock_step(src, guide, laplacian, dst, dt, inv_soft):
     """Osher-Rudin shock filter step with minmod derivatives of a guide, for all channels.
 
     ``laplacian`` (``(H, W)``, unpadded) is ``Laplacian(G_sigma * guide)``; its sign picks the
@@ -143,6 +143,9 @@ def shock_step(src, guide, laplacian, dst, dt):
     1990); for colour, every channel takes the same neighbours, so edges stay aligned and no
     colour is invented.  For
     ``dt <= 1 / sqrt(2)`` the result is a convex combination of neighbours: no overshoot.
+    With ``inv_soft = 1 / lambda > 0`` the step is scaled by ``clip(|laplacian| / lambda - 1, 0, 1)``:
+    a soft sign with a dead zone, so a Laplacian weaker than ``lambda`` (noise) leaves the pixel
+    alone and one above ``2 lambda`` moves it at full speed; 0 is the hard sign.
     """
     nc, hp, wp = src.shape
     h = hp - 2
@@ -171,19 +174,22 @@ def shock_step(src, guide, laplacian, dst, dt):
                     dst[c, y + 1, x + 1] = src[c, y + 1, x + 1]
                 continue
             norm = math.sqrt(norm2)
+            speed = dt
+            if inv_soft > 0.0:
+                speed *= min(max(abs(lap) * inv_soft - np.float32(1.0), np.float32(0.0)), np.float32(1.0))
             # upwind neighbour along x: +1 = right/down, -1 = left/up
             ox = 0
             ax = np.float32(0.0)
             if mx > 0.0:
                 up_is_right = (fx > 0.0) == (s > 0.0)  # dilation takes the higher side
                 ox = 1 if up_is_right else -1
-                ax = dt * (mx / norm) * (mx / (abs(fx) if up_is_right else abs(bx)))
+                ax = speed * (mx / norm) * (mx / (abs(fx) if up_is_right else abs(bx)))
             oy = 0
             ay = np.float32(0.0)
             if my > 0.0:
                 up_is_down = (fy > 0.0) == (s > 0.0)
                 oy = 1 if up_is_down else -1
-                ay = dt * (my / norm) * (my / (abs(fy) if up_is_down else abs(by)))
+                ay = speed * (my / norm) * (my / (abs(fy) if up_is_down else abs(by)))
             xs = np.uint64(x + 1 + ox)
             ys = np.uint64(y + 1 + oy)
             for c in range(nc):

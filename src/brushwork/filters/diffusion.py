@@ -177,19 +177,40 @@ def smoothed_laplacian(guide: np.ndarray, sigma: float) -> np.ndarray:
     return cv2.Laplacian(blurred, cv2.CV_32F, ksize=1, borderType=cv2.BORDER_REPLICATE)
 
 
+def laplacian_noise(lap: np.ndarray) -> float:
+    """Robust noise level of a smoothed Laplacian: ``1.4826 median |lap - median(lap)|``.
+
+    Flat regions dominate a photo, so this measures the Laplacian of its noise and fine
+    texture; edges, a few per cent of the pixels, leave the median alone.
+    """
+    med = np.median(lap)
+    return float(1.4826 * np.median(np.abs(lap - med)))
+
+
 def run_shock(buf, iterations: int, dt, sigma: float, tick, show: bool = True,
-              scratch=None) -> np.ndarray:
-    """*iterations* shock-filter steps; the sign is re-evaluated on the current image each step."""
+              scratch=None, softness: float = 0.0) -> np.ndarray:
+    """*iterations* shock-filter steps; the sign is re-evaluated on the current image each step.
+
+    With *softness* ``kappa > 0`` the sign is soft, with a dead zone: the speed is
+    ``clip(|L| / lambda - 1, 0, 1)`` with ``lambda = kappa`` times the robust noise level of the
+    input's smoothed Laplacian ``L`` (:func:`laplacian_noise`, measured once, before the first
+    step): where the Laplacian is within noise nothing moves, from ``2 lambda`` on the full
+    step is taken.
+    """
     from . import _diffusion_kernels as k
 
     other = np.empty_like(buf) if scratch is None else scratch
+    inv_soft = np.float32(0.0)
     for i in range(iterations):
         guide = guide_of(buf)
         lap = smoothed_laplacian(guide, sigma)
+        if i == 0 and softness > 0.0:
+            lam = softness * laplacian_noise(lap)
+            inv_soft = np.float32(1.0 / lam) if lam > 0.0 else np.float32(0.0)
         if i == 0 and show and debug.enabled():
             debug.view("shock-laplacian", lap, "signed")
             debug.view("shock-direction", -np.sign(lap), "signed")  # white dilates, black erodes
-        k.shock_step(buf, guide, lap, other, dt)
+        k.shock_step(buf, guide, lap, other, dt, inv_soft)
         refresh_border(other)
         buf, other = other, buf
         tick(i + 1)
@@ -245,13 +266,20 @@ def constrained_mean_curvature_flow(image, *, iterations: int = 20, time_step: f
     return unpadded(buf, img.ndim == 2)
 
 
-def shock_filter(image, *, iterations: int = 10, time_step: float = 0.5, sigma: float = 1.0) -> np.ndarray:
-    """Osher-Rudin shock filter with the sign of the smoothed Laplacian; same layout out."""
+def shock_filter(image, *, iterations: int = 10, time_step: float = 0.5, sigma: float = 1.0,
+                 softness: float = 0.0) -> np.ndarray:
+    """Osher-Rudin shock filter with the sign of the smoothed Laplacian; same layout out.
+
+    *softness* is the noise floor ``kappa`` of :func:`run_shock`; the default 0 is Osher &
+    Rudin's hard sign (the technique ``diffusion`` defaults to 1.5).
+    """
     img = check_image(image)
     n, dt = _check_steps(iterations, time_step, MAX_DT_SHOCK)
     if not 0.0 < sigma <= 20.0:
         raise ParameterError(f"sigma must be in (0, 20], got {sigma!r}")
-    buf = run_shock(padded(img), n, dt, float(sigma), _ticker("shock filter", n))
+    if not 0.0 <= softness <= 20.0:
+        raise ParameterError(f"softness must be in [0, 20], got {softness!r}")
+    buf = run_shock(padded(img), n, dt, float(sigma), _ticker("shock filter", n), softness=float(softness))
     return unpadded(buf, img.ndim == 2)
 
 
@@ -268,6 +296,11 @@ class DiffusionParams(Params):
         "exponential", "Perona-Malik conductance: exp(-(|grad I|/K)^2) or 1/(1 + (|grad I|/K)^2).",
         symbol="g")
     shock_sigma: ShockSigma
+    shock_softness: float = param(1.5, "Noise floor of the shock filter, in multiples of the robust noise "
+                                  "level of its smoothed Laplacian: weaker curvature (noise) is left "
+                                  "alone instead of sharpened into crackle, twice as strong moves at "
+                                  "full speed; 0 is Osher & Rudin's hard sign.",
+                                  symbol="kappa", ge=0.0, le=20.0)
     constraint: Constraint  # constrained MCF
     etf_radius: EtfRadius
     etf_iterations: EtfIterations = 2
@@ -304,6 +337,15 @@ def diffusion(image: np.ndarray, params: DiffusionParams | None = None, /, **ove
     * The shock filter uses Osher & Rudin's minmod gradient; on colour, the sign and the
       upwind neighbours come from the Rec. 709 luma and all channels move towards the same
       neighbours (gray in: exactly the minmod scheme).  The sign is re-evaluated every step.
+      Deviation: the sign is soft, with a noise floor (``shock_softness``, ``kappa``): the step
+      is scaled by ``clip(|L| / lambda - 1, 0, 1)``, ``L`` the smoothed Laplacian and
+      ``lambda = kappa`` times its robust noise level in the input (1.4826 times the median
+      absolute deviation, measured once).  With the hard sign (``kappa = 0``, Osher & Rudin)
+      every noise blob of a flat region becomes a sharp cell: JPEG noise turned into crackle
+      (on grey 40/255 noise of 8/255, blurred 2 px, JPEG q75: high-frequency energy 2.4 times
+      the input's); with ``kappa = 1.5`` it stays at about the input's while a blurred edge is
+      still made a step.  This is in the spirit of the regularised shock filters (Alvarez &
+      Mazorra 1994 smooth the sign's argument; Gilboa, Sochen & Zeevi 2002 soften the sign).
     * Constrained MCF computes the edge tangent flow (Kang et al. 2007, separable passes) of
       the input's luma once; the speed factor is ``(1 - r) + r |n . grad u| / |grad u|`` per
       channel, ``n`` the ETF normal.  The tutorial prints ``s = |t . grad I|`` with ``t`` the
@@ -340,5 +382,5 @@ def diffusion(image: np.ndarray, params: DiffusionParams | None = None, /, **ove
         normal = etf_normal(img, radius=p.etf_radius, iterations=p.etf_iterations)
         buf = run_curvature(buf, p.iterations, dt, normal, p.constraint, tick)
     else:
-        buf = run_shock(buf, p.iterations, dt, p.shock_sigma, tick)
+        buf = run_shock(buf, p.iterations, dt, p.shock_sigma, tick, softness=p.shock_softness)
     return unpadded(buf, img.ndim == 2)

@@ -31,14 +31,17 @@ import numpy as np
 from .. import debug
 from ..errors import InputError, ParameterError
 from ..fields import edge_tangent_flow, structure_tensor, tensor_eigen
-from ..image import check_channel
+from ..image import check_channel, rgb_to_lab
 from ..params import param
 from ..progress import report
-from .isotropic_dog import SIGMA_RATIO, finite_number, positive_number, sigma_ratio, soft_threshold
+from .bilateral import xy_separable_bilateral_lab
+from .isotropic_dog import (SIGMA_RATIO, finite_number, line_hysteresis, positive_number, sigma_ratio,
+                            soft_threshold)
+from .oriented_bilateral import flow_bilateral_lab, oriented_bilateral_lab
 
 __all__ = ["gradient_dog", "flow_smooth", "flow_dog", "flow_xdog", "kang_threshold",
-           "coherent_lines", "dog_profile", "etf_tangent", "tensor_tangent", "KANG_SCALE",
-           "EdgeSmoothing", "LineThreshold"]
+           "coherent_lines", "dog_profile", "etf_tangent", "tensor_tangent", "edge_prefilter",
+           "KANG_SCALE", "EdgeSmoothing", "LineThreshold", "EdgeIterations"]
 
 _DOG_PRECISION = 3.0   # the profile reaches 3 surround sigmas (xdog-demo's precision_e)
 _FLOW_PRECISION = 2.0  # stream lines reach 2 sigma_m each way (flowabs, xdog-demo)
@@ -51,6 +54,13 @@ EdgeSmoothing = Annotated[float, param(3.0, "Scale of the smoothing of the edges
                                        symbol="sigma_m", ge=0.5, le=20.0, unit="px")]
 LineThreshold = Annotated[float, param(0.5, "Kang's line threshold on 1 + tanh(H): higher draws more and "
                                        "thicker lines.", symbol="tau", ge=0.0, le=1.0)]
+# The edge-preserving smoothing the DoG line drawings run first (``edge_iterations``), as the
+# pipelines they come from do: Winnemöller's n_e bilateral rounds before the DoG, Kang 2009's FBL
+# before the FDoG, Kyprianidis & Döllner's OABF before the separable FDoG.
+EdgeIterations = Annotated[int, param(2, "Edge-preserving smoothing before the edges are extracted: rounds "
+                                      "of the bilateral filter (along the flow for the flow methods) "
+                                      "that flatten noise and low-contrast texture, which the DoG "
+                                      "would ink as worms; 0 turns it off.", symbol="n_e", ge=0, le=12)]
 
 
 def tensor_tangent(image: np.ndarray, sigma: float) -> np.ndarray:
@@ -66,6 +76,37 @@ def etf_tangent(image: np.ndarray, radius: int, iterations: int, eta: float = 1.
     tangent = edge_tangent_flow(image, radius=radius, iterations=iterations, eta=eta).tangent
     debug.view("etf", tangent, "flow")
     return tangent
+
+
+def edge_prefilter(image: np.ndarray, iterations: int, *, sigma_d: float, sigma_r: float,
+                   tangent: np.ndarray | None = None, kind: str = "xy",
+                   sigma_g: float | None = None) -> np.ndarray:
+    """The edge-preserving smoothing before a DoG line drawing: planar CIE Lab ``(3, H, W)``.
+
+    *iterations* rounds (Winnemöller's ``n_e``) of the bilateral filter with spatial sigma
+    *sigma_d* (px) and range sigma *sigma_r* (Lab units): *kind* ``"xy"`` the xy-separable
+    filter (Winnemöller et al. 2006), ``"oriented"`` the orientation-aligned filter along
+    *tangent* (OABF, Kyprianidis & Döllner 2008), ``"flow"`` the flow-based filter along the
+    stream lines of *tangent* with cross sigma *sigma_g* (FBL, Kang et al. 2009).  Variations
+    below about ``sigma_r`` (noise, JPEG blocks, the weave of dark cloth) are flattened, edges of
+    a higher contrast kept; 0 rounds returns the Lab image as it is.  Debug view
+    ``edge-prefilter``.
+    """
+    lab = rgb_to_lab(image, planar=True)
+    if iterations == 0:
+        return lab
+    if kind == "xy":
+        out = xy_separable_bilateral_lab(lab, sigma_d=sigma_d, sigma_r=sigma_r, iterations=iterations,
+                                         planar=True)
+    elif kind == "oriented":
+        out = oriented_bilateral_lab(lab, tangent, sigma_d=sigma_d, sigma_r=sigma_r, iterations=iterations)
+    elif kind == "flow":
+        out = flow_bilateral_lab(lab, tangent, sigma_d=sigma_d, sigma_r=sigma_r, sigma_g=sigma_g,
+                                 iterations=iterations)
+    else:
+        raise ParameterError(f"kind must be xy, oriented or flow, got {kind!r}")
+    debug.view("edge-prefilter", out, "lab")
+    return out
 
 
 def _check_tangent(tangent, shape) -> np.ndarray:
@@ -232,7 +273,7 @@ def kang_threshold(response: np.ndarray, *, tau: float) -> np.ndarray:
 
 def coherent_lines(gray: np.ndarray, tangent: np.ndarray, *, sigma_c: float = 1.0, sigma_m: float = 3.0,
                    rho: float = 0.99, tau: float = 0.5, iterations: int = 1, binary: bool = True,
-                   return_response: bool = False):
+                   hysteresis: float = 1.0, return_response: bool = False):
     """Kang et al.'s coherent line drawing from a gray image and its edge tangent flow.
 
     Parameters
@@ -256,6 +297,10 @@ def coherent_lines(gray: np.ndarray, tangent: np.ndarray, *, sigma_c: float = 1.
     binary : bool
         Kang's black-and-white output; False returns ``1 + tanh(H)`` clipped to [0, 1]
         (the soft line image before binarisation).
+    hysteresis : float
+        A line (connected pixels with ``1 + tanh(H) < tau``) is kept only if somewhere
+        ``1 + tanh(H) < hysteresis`` (:func:`~brushwork.filters.isotropic_dog.line_hysteresis`),
+        in every pass; ``hysteresis >= tau`` (the default 1) is Kang's plain threshold.
     return_response : bool
         Also return the last pass's raw response ``H`` (gray levels).
 
@@ -272,20 +317,21 @@ def coherent_lines(gray: np.ndarray, tangent: np.ndarray, *, sigma_c: float = 1.
     t = finite_number(tau, "tau", 0.0)
     if t > 1.0:
         raise ParameterError(f"tau must be in [0, 1], got {tau!r}")
+    strong = finite_number(hysteresis, "hysteresis", 0.0)
     profile = dog_profile(positive_number(sigma_c, "sigma_c"), SIGMA_RATIO, 1.0, finite_number(rho, "rho", 0.0))
     sm = positive_number(sigma_m, "sigma_m")
     levels = img * np.float32(KANG_SCALE)
     source = levels
     for it in range(iterations):
         response = _along(_across(source, field, profile), field, sm)
-        lines = kang_threshold(response, tau=t)
+        soft = np.tanh(np.minimum(response, 0.0))
+        soft += 1.0
+        if strong < t:
+            soft = line_hysteresis(soft, strong=strong, visible=t)
+        lines = (soft >= np.float32(t)).astype(np.float32)  # kang_threshold, after the hysteresis
         report(it + 1, iterations, "FDoG")
         if it + 1 < iterations:
             source = np.where(lines < 0.5, np.float32(0.0), levels)
     debug.view("fdog-response", response, "signed")
-    if binary:
-        out = lines
-    else:
-        out = np.tanh(np.minimum(response, 0.0))
-        out += 1.0
+    out = lines if binary else soft
     return (out, response) if return_response else out

@@ -12,7 +12,9 @@ The isotropic operators on a single channel (CIE L in [0, 100] unless said other
   ``S = (1 + p) G_sigma - p G_{k sigma} = G_sigma + p (G_sigma - G_{k sigma})`` with the soft
   threshold ``T = 1`` if ``S >= epsilon`` else ``1 + tanh(phi (S - epsilon))``;
 * :func:`hatch_threshold` -- tone-dependent hatching: the XDoG threshold applied to the
-  sharpened image plus a line pattern (our reading of the papers' "XDoG-hatching" look).
+  sharpened image plus a line pattern (our reading of the papers' "XDoG-hatching" look);
+* :func:`line_hysteresis` -- Canny's hysteresis on a drawing's soft value: faint lines that
+  never reach a dark core (noise, texture) are dropped.
 
 Since ``S = (1 + p) (G_sigma - tau G_{k sigma})`` with ``tau = p / (1 + p)``, the XDoG with
 ``epsilon = 0`` is exactly Winnemöller's thresholded DoG with that ``tau`` and
@@ -37,9 +39,9 @@ from ..image import check_channel
 from ..params import param
 
 __all__ = ["dog_smooth_threshold", "dog_response", "xdog_sharpen", "soft_threshold",
-           "isotropic_xdog", "hatch_threshold", "as_line_drawing", "positive_number",
-           "finite_number", "sigma_ratio", "SIGMA_RATIO", "EdgeSigma", "EdgeSensitivity",
-           "EdgeSharpness"]
+           "isotropic_xdog", "hatch_threshold", "line_hysteresis", "as_line_drawing",
+           "positive_number", "finite_number", "sigma_ratio", "SIGMA_RATIO", "EdgeSigma",
+           "EdgeSensitivity", "EdgeSharpness", "LineHysteresis"]
 
 SIGMA_RATIO = 1.6  # sigma_i = 1.6 sigma_e, the tutorial's "good engineering solution" (Marr-Hildreth)
 
@@ -53,6 +55,12 @@ EdgeSensitivity = Annotated[float, param(0.98, "DoG sensitivity: weight of the s
                                          ge=0.5, le=1.0)]
 EdgeSharpness = Annotated[float, param(2.0, "Fall-off sharpness of the DoG threshold (per L unit).",
                                        symbol="phi_e", ge=0.05, le=20.0)]
+# The hysteresis of the line drawings (``line_hysteresis`` in dog and coherent-lines): Canny's
+# two thresholds on the drawing's own soft value.
+LineHysteresis = Annotated[float, param(0.1, "Hysteresis: a connected line is kept only if it is somewhere "
+                                        "darker than this (0 ink, 1 paper); lines that stay fainter, "
+                                        "the worms of noise and texture, are dropped; 1 turns it off.",
+                                        symbol="T_h", ge=0.0, le=1.0)]
 
 
 def dog_smooth_threshold(channel: np.ndarray, *, sigma_e: float, tau: float, phi_e: float) -> np.ndarray:
@@ -262,6 +270,30 @@ def hatch_threshold(sharpened: np.ndarray, *, epsilon: float, phi: float, layers
         pattern *= np.float32(0.5 * dep)
         pattern += s
         out *= soft_threshold(pattern, epsilon=epsilon - 0.5 * dep * layer, phi=phi)
+    return out
+
+
+def line_hysteresis(drawing: np.ndarray, *, strong: float, visible: float = 0.9) -> np.ndarray:
+    """Hysteresis on a line drawing (1 paper, 0 ink): Canny's two thresholds on its soft value.
+
+    A line is a connected set (8-neighbours) of pixels below *visible*; it is kept if one of
+    its pixels is below *strong*, and turned to paper otherwise.  Weak stretches of a real line
+    survive because they hang on its dark core; noise and low-contrast texture make short,
+    faint worms that never get dark, and go.  ``strong >= visible`` keeps everything.  Returns
+    a float32 copy; *drawing* is not modified.
+    """
+    from scipy import ndimage
+
+    arr = check_channel(drawing, name="line drawing")
+    out = np.array(arr, dtype=np.float32, copy=True)
+    if strong >= visible:
+        return out
+    weak = arr < np.float32(visible)
+    labels, n = ndimage.label(weak, structure=np.ones((3, 3), bool))
+    keep = np.zeros(n + 1, dtype=bool)
+    keep[labels[arr < np.float32(strong)]] = True
+    keep[0] = True  # the paper itself
+    out[~keep[labels]] = 1.0
     return out
 
 

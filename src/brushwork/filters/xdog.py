@@ -7,6 +7,12 @@ shading, black-and-white thresholding, woodcut and hatching.  The operators live
 flow, Kyprianidis & Döllner 2008).  Gray input gives ``(H, W)``; RGB input gives ``(H, W, 3)``
 with three equal channels, unless ``colour = true`` multiplies the drawing over the input's
 colours.
+
+Like the abstraction pipelines the XDoG comes from, it first smooths the image with
+``edge_iterations`` rounds of an edge-preserving bilateral filter (the orientation-aligned one
+along the flow, Kyprianidis & Döllner 2008; the xy-separable one for the isotropic method,
+Winnemöller et al. 2006): the sharpening ``p`` amplifies noise and low-contrast texture as
+much as edges, and without the smoothing JPEG noise and dark cloth turn into worms and rings.
 """
 
 from __future__ import annotations
@@ -17,11 +23,12 @@ import numpy as np
 
 from .. import debug
 from ..fields.blur import gaussian_blur
-from ..image import check_image, rgb_to_lab
+from ..image import check_image
 from ..fields.structure_tensor import TensorSigma
 from ..params import Params, param
 from ..registry import register
-from .flow_dog import EdgeSmoothing, flow_smooth, flow_xdog, tensor_tangent
+from .bilateral import RangeSigma, SpatialSigma
+from .flow_dog import EdgeIterations, EdgeSmoothing, edge_prefilter, flow_smooth, flow_xdog, tensor_tangent
 from .isotropic_dog import as_line_drawing, hatch_threshold, soft_threshold, xdog_sharpen
 
 __all__ = ["XDogParams", "xdog"]
@@ -58,9 +65,12 @@ class XDogParams(Params):
                                "to solid, in L units.", ge=1.0, le=100.0)
     colour: bool = param(False, "Multiply the drawing over the input's colours instead of "
                          "returning gray.")
+    edge_iterations: EdgeIterations  # bilateral rounds before the XDoG
+    spatial_sigma: SpatialSigma
+    range_sigma: RangeSigma
 
 
-@register("xdog", params=XDogParams, kind="image", references=["winnemoller2012", "kyprianidis2008"])
+@register("xdog", params=XDogParams, kind="image", references=["winnemoller2012", "kyprianidis2008", "winnemoller2006"])
 def xdog(image: np.ndarray, params: XDogParams | None = None, /, **overrides) -> np.ndarray:
     """eXtended difference of Gaussians: sketches, black-and-white thresholding, woodcut, hatching.
 
@@ -83,13 +93,19 @@ def xdog(image: np.ndarray, params: XDogParams | None = None, /, **overrides) ->
     papers' hatching look: the XDoG threshold applied to ``S`` plus straight cosine line
     patterns (:func:`brushwork.filters.isotropic_dog.hatch_threshold`), not the authors' texture-based
     implementation.
+
+    Deviation: the reference program filters the photo itself; here ``S`` is taken from the
+    image after ``edge_iterations`` rounds of the bilateral filter (``spatial_sigma``,
+    ``range_sigma``): the OABF along the same flow for the flow method (Kyprianidis & Döllner
+    2008's abstraction before their separable FDoG), the xy-separable filter for the isotropic
+    one (Winnemöller et al. 2006).  ``edge_iterations = 0`` is the reference program's XDoG.
     """
     p = XDogParams.from_call(params, overrides)
     img = check_image(image)
-    L = rgb_to_lab(img, planar=True)[0]
-    tangent = None
-    if p.method == "flow":
-        tangent = tensor_tangent(img, p.tensor_sigma)
+    tangent = tensor_tangent(img, p.tensor_sigma) if p.method == "flow" else None
+    L = edge_prefilter(img, p.edge_iterations, sigma_d=p.spatial_sigma, sigma_r=p.range_sigma,
+                       tangent=tangent, kind="oriented" if tangent is not None else "xy")[0]
+    if tangent is not None:
         _, sharpened = flow_xdog(L, tangent, sigma=p.sigma, sigma_m=p.edge_smoothing, p=p.p,
                                  epsilon=p.epsilon, phi=p.phi, k=p.k, return_response=True)
     else:
