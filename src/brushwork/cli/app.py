@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import logging
 import sys
+import threading
 import time
 
 import click
@@ -167,8 +168,19 @@ def stderr_console():
     return Console(stderr=True)
 
 
+class Terminated(BaseException):
+    """Raised in the main thread when the process receives SIGTERM during a command."""
+
+
+TERMINATING = threading.Event()
+"""Set by the SIGTERM handler.  The handler also raises :class:`Terminated`, but an exception
+raised while the main thread is inside a C callback (numba, llvmlite, a finalizer) is dropped
+there; the progress callback, called at every step of the work, raises it again."""
+
+
 class ProgressBar:
-    """A progress callback that shows a bar on stderr once work has lasted about a second."""
+    """A progress callback that shows a bar on stderr once work has lasted about a second
+    (and the point where a SIGTERM that was swallowed stops the work: :data:`TERMINATING`)."""
 
     DELAY = 1.0
 
@@ -179,6 +191,8 @@ class ProgressBar:
         self.task = None
 
     def __call__(self, done: int, total: int, label: str) -> None:
+        if TERMINATING.is_set():
+            raise Terminated
         if self.quiet:
             return
         if self.bar is None:

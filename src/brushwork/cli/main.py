@@ -25,7 +25,7 @@ import click
 
 from ..errors import BrushworkError
 from . import commands  # noqa: F401  (registers the sub-commands on `cli`)
-from .app import DEFAULT_DEMO, Mode, cli
+from .app import DEFAULT_DEMO, TERMINATING, Mode, Terminated, cli
 
 
 class ExitCode(enum.IntEnum):
@@ -36,12 +36,9 @@ class ExitCode(enum.IntEnum):
     TERMINATED = 143  # SIGTERM: 128 + SIGTERM
 
 
-class Terminated(BaseException):
-    """Raised in the main thread when the process receives SIGTERM during a command."""
-
-
 def _terminate(signum, frame):
     signal.signal(signal.SIGTERM, signal.SIG_IGN)  # a second SIGTERM must not cut the clean-up
+    TERMINATING.set()  # for when the exception below is dropped in a C callback
     raise Terminated
 
 
@@ -52,9 +49,12 @@ def _sigterm_raises():
     if threading.current_thread() is not threading.main_thread():
         yield
         return
+    TERMINATING.clear()
     previous = signal.signal(signal.SIGTERM, _terminate)
     try:
         yield
+        if TERMINATING.is_set():  # it arrived and was dropped after the last progress report
+            raise Terminated
     finally:
         signal.signal(signal.SIGTERM, previous)
 
