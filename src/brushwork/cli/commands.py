@@ -215,8 +215,8 @@ def _technique_command(tech, preset: str | None, mode: Mode, *,
         click.Argument(["output"], type=click.Path(path_type=str)),
         click.Option(["--config"], type=click.Path(dir_okay=False, path_type=str), default=None,
                      help="TOML file of the request: parameter values (top-level keys or a "
-                          "[params] table), seed, [svg], [video] (see `brushwork show NAME "
-                          "--json`)."),
+                          "[params] table), seed, [svg], [output], [video] (see `brushwork show "
+                          "NAME --json`)."),
         _seed_option(),
         *parameter_options(tech.params),
         *guide_options(tech.guides),
@@ -265,6 +265,7 @@ def _run(tech, preset, input: str, output: str, config, seed, values, guides, gi
     request = RenderRequest.build(
         spec, collect_overrides(tech.params, values), seed=seed,
         guides={k: v for k, v in guides.items() if v is not None}, svg=given["svg"] or None,
+        output=given["output"] or None,
         video=video, config=layers)
     options = RunOptions.parse(given["run"])
     bar = ProgressBar(mode.quiet)

@@ -7,7 +7,8 @@ technique, ``--start``, ``--stop``, ``--fps``), its nested groups with their dec
 (the encoder's ``--crf``/``--preset`` and the driver's ``--flow-scale`` unprefixed, the
 scene-cut detector's as ``--cut-threshold``), every temporal method's parameters as
 ``--<method>-<param>`` (``--flow-blend-alpha``), :class:`~brushwork.request.SvgParams` for
-painters (``--plotter``, ``--pens``, ``--palette``) and :class:`~brushwork.request.RunOptions`
+painters (``--plotter``, ``--pens``, ``--palette``), :class:`~brushwork.request.OutputParams`
+(``--depth``) and :class:`~brushwork.request.RunOptions`
 (``--resume``, ``--job-dir``, ``--debug-dir``, ``--report``).  An option whose name a
 technique's own parameter already uses is left out for that technique (the technique's wins).
 """
@@ -45,26 +46,29 @@ class RequestOptions:
     video : dict
         Option dest -> ``(group, field)``: group ``""`` for VideoRequest's plain fields, a
         group field name (``"cuts"``) or ``"temporal:<method>"``.
-    svg, run : set of str
-        Dests of the SVG settings and of the run options.
+    svg, output, run : set of str
+        Dests of the SVG settings, the image output settings and the run options.
     """
 
     options: list[click.Option]
     video: dict[str, tuple[str, str]]
     svg: set[str]
     run: set[str]
+    output: set[str] = dataclasses.field(default_factory=set)
 
     @property
     def dests(self) -> set[str]:
-        return set(self.video) | self.svg | self.run
+        return set(self.video) | self.svg | self.run | self.output
 
     def pop(self, values: dict) -> dict[str, dict]:
         """Take the request options out of *values* (the click callback's keyword
-        arguments): ``{"video": ..., "svg": ..., "run": ...}`` of the options given."""
+        arguments): ``{"video": ..., "svg": ..., "output": ..., "run": ...}`` of the options
+        given."""
         given = {k: values.pop(k) for k in list(values) if k in self.dests}
         given = {k: v for k, v in given.items() if v is not None}
         return {"video": {k: v for k, v in given.items() if k in self.video},
                 "svg": {k: v for k, v in given.items() if k in self.svg},
+                "output": {k: v for k, v in given.items() if k in self.output},
                 "run": {k: v for k, v in given.items() if k in self.run}}
 
     def video_request(self, given: dict, temporal: str | None) -> dict[str, Any]:
@@ -92,7 +96,7 @@ class RequestOptions:
         """Usage error for options given that do not apply to an *media* input."""
         names = {"image": [k for k in given["video"]] + [k for k in given["run"]
                                                           if _RUN_MEDIA.get(k) == "video"],
-                 "video": list(given["svg"]) + [k for k in given["run"]
+                 "video": list(given["svg"]) + list(given["output"]) + [k for k in given["run"]
                                                 if _RUN_MEDIA.get(k) == "image"]}[media]
         if not names:
             return
@@ -108,7 +112,7 @@ class RequestOptions:
 def request_options(tech, *, video: bool = True) -> RequestOptions:
     """The request options of technique *tech* (the video ones only if *video*: building
     them imports every temporal method)."""
-    from ..request import RunOptions, SvgParams, VideoRequest
+    from ..request import OutputParams, RunOptions, SvgParams, VideoRequest
 
     opts: list[click.Option] = []
     video_dests: dict[str, tuple[str, str]] = {}
@@ -135,6 +139,10 @@ def request_options(tech, *, video: bool = True) -> RequestOptions:
         for info in SvgParams.describe():
             opts.append(_tagged(info, info.name, _SVG))
             svg.add(info.name)
+    output = set()
+    for info in OutputParams.describe():
+        opts.append(_tagged(info, info.name, "[image] "))
+        output.add(info.name)
     run = set()
     for info in RunOptions.describe():
         if _RUN_MEDIA.get(info.name) == "video" and not video:
@@ -145,4 +153,4 @@ def request_options(tech, *, video: bool = True) -> RequestOptions:
     opts = [o for o in opts if o.name not in taken]
     kept = {o.name for o in opts}
     return RequestOptions(opts, {k: v for k, v in video_dests.items() if k in kept},
-                          svg & kept, run & kept)
+                          svg & kept, run & kept, output & kept)
