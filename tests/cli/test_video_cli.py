@@ -213,3 +213,20 @@ def test_debug_views_and_per_shot_coherence_of_a_video_run(video, tmp_path):
     one_line_error(run("run", "abstraction", png, tmp_path / "o.png", "--coherence"),
                    "only appl(y|ies) to video inputs")
 
+
+
+def test_the_run_summary_names_the_cuts_and_suggestions_fit_the_run(tmp_path):
+    joined = tmp_path / "joined.mp4"
+    with VideoWriter(joined, fps=25) as w:
+        for src in ("bigbuckbunny.mp4", "bikes.mp4"):
+            with VideoReader(clip(src), stop=12) as r:
+                for f in r:
+                    w.write(cv2.resize(f, (96, 54), interpolation=cv2.INTER_AREA))
+    r = run("run", "dog", joined, tmp_path / "o.mp4", "--temporal", "per-frame")
+    assert r.returncode == 0 and "scene cuts at frames 12 (0.48 s)" in r.stderr, r.stderr
+    png = write_image(tmp_path / "in.png", np.zeros((8, 8), np.float32))
+    photo = run("run", "dog", png, tmp_path / "o.png", "--crff", "3")
+    one_line_error(photo, "No such option '--crff'")
+    assert "--crf" not in photo.stderr.replace("--crff", "")  # a photo run has no --crf
+    video = run("run", "dog", joined, tmp_path / "v.mp4", "--crff", "3")
+    one_line_error(video, "Did you mean '--crf'")

@@ -165,11 +165,29 @@ def run_command(ctx: click.Context, spec: str | None, rest: tuple[str, ...]) -> 
     except (_NeedsVideo, click.NoSuchOption) as exc:
         if full:
             raise _dashed_file(exc, args) from None
+        command = _technique_command(tech, preset, ctx.obj, video=True)
         try:
-            _technique_command(tech, preset, ctx.obj, video=True).main(
-                args=args, prog_name=prog, standalone_mode=False, obj=ctx.obj)
+            command.main(args=args, prog_name=prog, standalone_mode=False, obj=ctx.obj)
         except click.NoSuchOption as again:
+            # an option unknown to both: suggest from the options of this kind of run
+            if isinstance(exc, click.NoSuchOption) and not _video_run(args):
+                raise _dashed_file(exc, args) from None
             raise _dashed_file(again, args) from None
+
+
+def _video_run(args: list[str]) -> bool:
+    """Whether *args* name a video input: some word that is not an option is one (click
+    cannot say which word is INPUT once an option is unknown; an option's value is rarely a
+    video)."""
+    from ..runner import is_video_input
+
+    words = [a for a in _options_part(args) if not a.startswith("-")]
+    if "--" in args:
+        words += args[args.index("--") + 1:]
+    try:
+        return any(is_video_input(w) for w in words[:4])
+    except (OSError, ValueError):
+        return False
 
 
 def _dashed_file(exc: Exception, args: list[str]) -> Exception:
@@ -277,9 +295,13 @@ def _run(tech, preset, input: str, output: str, config, seed, values, guides, gi
         return
     if media == "video":
         shots = len(result.resets)
-        note = (f"wrote {result.output} ({result.frames} frames at {float(result.fps):g} fps, "
+        fps = float(result.fps)
+        cuts = ", ".join(f"{c} ({c / fps:.2f} s)" for c in result.cuts[:20])
+        more = f" and {len(result.cuts) - 20} more" if len(result.cuts) > 20 else ""
+        note = (f"wrote {result.output} ({result.frames} frames at {fps:g} fps, "
                 f"{shots} shot{'s' if shots != 1 else ''}, {result.temporal}, "
-                f"{result.frames / max(result.seconds, 1e-9):.1f} fps)")
+                f"{result.frames / max(result.seconds, 1e-9):.1f} fps)"
+                + (f"; scene cuts at frames {cuts}{more}" if cuts else "; no scene cut"))
     elif result.strokes is not None:
         note = f"wrote {result.output} ({result.strokes} strokes)"
     else:
