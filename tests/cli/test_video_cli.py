@@ -103,13 +103,19 @@ def test_coherence_prints_a_table_and_json(video, tmp_path):
     assert r.returncode == 0 and json.loads(r.stdout)["frames"] == 10
 
 
-def test_coherence_against_a_per_frame_baseline_and_across_a_cut(video, tmp_path):
-    joined = tmp_path / "joined.mp4"
-    with VideoWriter(joined, fps=25) as w:
+@pytest.fixture(scope="module")
+def joined(tmp_path_factory) -> Path:
+    """12 frames of Big Buck Bunny, then 12 of bikes (a cut at frame 12), at 128 x 72."""
+    path = tmp_path_factory.mktemp("clips") / "joined.mp4"
+    with VideoWriter(path, fps=25) as w:
         for src in ("bigbuckbunny.mp4", "bikes.mp4"):
             with VideoReader(clip(src), stop=12) as r:
                 for f in r:
                     w.write(cv2.resize(f, (128, 72), interpolation=cv2.INTER_AREA))
+    return path
+
+
+def test_coherence_against_a_per_frame_baseline_and_across_a_cut(joined, tmp_path):
     per, blend, report = tmp_path / "per.mp4", tmp_path / "blend.mp4", tmp_path / "r.json"
     assert run("run", "abstraction", joined, per, "--temporal", "per-frame").returncode == 0
     assert run("run", "abstraction", joined, blend, "--report", report).returncode == 0
@@ -215,13 +221,7 @@ def test_debug_views_and_per_shot_coherence_of_a_video_run(video, tmp_path):
 
 
 
-def test_the_run_summary_names_the_cuts_and_suggestions_fit_the_run(tmp_path):
-    joined = tmp_path / "joined.mp4"
-    with VideoWriter(joined, fps=25) as w:
-        for src in ("bigbuckbunny.mp4", "bikes.mp4"):
-            with VideoReader(clip(src), stop=12) as r:
-                for f in r:
-                    w.write(cv2.resize(f, (96, 54), interpolation=cv2.INTER_AREA))
+def test_the_run_summary_names_the_cuts_and_suggestions_fit_the_run(joined, tmp_path):
     r = run("run", "dog", joined, tmp_path / "o.mp4", "--temporal", "per-frame")
     assert r.returncode == 0 and "scene cuts at frames 12 (0.48 s)" in r.stderr, r.stderr
     png = write_image(tmp_path / "in.png", np.zeros((8, 8), np.float32))
