@@ -154,3 +154,17 @@ def test_cli_video_options_are_generated_from_the_request():
     assert want <= flags
     temporal = next(o for o in opts.options if o.name == "temporal")
     assert set(temporal.type.choices) == {"flow-blend", "per-frame"}  # those for filters
+
+
+def test_stroke_techniques_are_reproducible_by_default():
+    """The seed defaults to 0 on every front end: a request and stylize() give one picture."""
+    import numpy as np
+
+    import brushwork
+    from helpers import photo
+
+    assert RenderRequest.build("hertzmann").seed == 0
+    assert RenderRequest.parse({"technique": "hertzmann", "seed": None}).seed == 0
+    img = photo()[:48, :48]
+    a, b = brushwork.stylize(img, "haeberli"), brushwork.stylize(img, "haeberli")
+    assert np.array_equal(a, b)

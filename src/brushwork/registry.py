@@ -272,7 +272,7 @@ def load_config(path) -> dict[str, Any]:
     return load_request_config(path)["params"]
 
 
-def stylize(image, spec: str, *, seed=None, **params: Any):
+def stylize(image, spec: str, *, seed=0, **params: Any):
     """Stylize a contract image with technique ``"name[:preset]"``.
 
     Parameters
@@ -281,8 +281,9 @@ def stylize(image, spec: str, *, seed=None, **params: Any):
         float32 (or float64) ``(H, W)`` or ``(H, W, 3)`` array with values in [0, 1].
     spec : str
         Technique name, optionally with a preset: ``"abstraction:toon"``.
-    seed : int, optional
-        Seed of stochastic techniques (ignored by deterministic ones).
+    seed : int or None
+        Seed of stochastic techniques (ignored by deterministic ones); the same seed gives
+        the same picture (default 0); None draws a fresh one.
     **params
         Parameter values; they override the preset's.  The painters' user guidance
         (``orientation=``, ``emphasis=``, ``placements=``: :mod:`brushwork.guides`) is passed the

@@ -191,7 +191,8 @@ class RenderRequest(Params):
                                "params holds every value).")
     params: dict[str, Any] = Field(default_factory=dict,
                                    description="Every parameter of the technique.")
-    seed: int | None = param(None, "Seed of stochastic techniques (video: None means 0).", ge=0)
+    seed: int = param(0, "Seed of stochastic techniques: the same seed gives the same picture "
+                      "(None is taken as 0).", ge=0)
     guides: dict[str, str] = Field(default_factory=dict,
                                    description="User guidance files by guide name.")
     svg: SvgParams | None = Field(None, description=SvgParams.__doc__)
@@ -278,8 +279,7 @@ class RenderRequest(Params):
                 raise ParameterError("svg settings are for .svg outputs; they do not apply to "
                                      "videos")
             out["video"] = _video(tech, data["video"])
-            seed = 0 if seed is None else seed
-        out["seed"] = seed
+        out["seed"] = 0 if seed is None else seed  # reproducible by default, on every front end
         try:
             return cls.model_validate(out)
         except Exception as exc:  # only the seed can still be wrong here
