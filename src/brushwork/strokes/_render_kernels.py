@@ -363,11 +363,14 @@ def rasterize(planes, table, sint, sflt, band_ptr, band_items, band_perm, band_r
             dr *= fit
             dg *= fit
             db *= fit
+            # along the stroke, branch-free: tone contrast clip(h0 + h1 s, head, 1) (head at the
+            # head, 1 at the tail) and bristle paint clip((tip - s - dry q) / (dry / 4) + f0, 0, 1)
             tip = sflt[s, 7] + r  # arc length of the tail's tip
-            inv_span = one / (tip + r)
+            h1 = (one - head) / (tip + r)
+            h0 = head + h1 * r
             dry = fray * min(r, np.float32(0.5) * sflt[s, 7])  # how far from the tip dry bristles stop
             inv_dry = np.float32(4.0) / dry if dry > 0 else zero
-            dry_reach = np.float32(1.25) * dry
+            f0 = zero if dry > 0 else one  # no fraying: every bristle reaches the tip
             for y in range(nrows):  # composite, row by row (indices unsigned: no wraparound code)
                 hl = lo_rows[y]
                 hr = hi_rows[y]
@@ -392,10 +395,9 @@ def rasterize(planes, table, sint, sflt, band_ptr, band_items, band_perm, band_r
                         # the driest bristles run out of paint before the tip (a ragged end)
                         sa = along[yy, xi]
                         fa = tex[i, 0]
-                        if tip - sa < dry_reach:  # fade out over dry / 4 before the bristle's end, dry q from the tip
-                            fa *= min(max((tip - sa - dry * tex[i, 3]) * inv_dry, zero), one)
+                        fa *= min(max((tip - sa - dry * tex[i, 3]) * inv_dry + f0, zero), one)
                         a *= fa
-                        k = (tex[i, 1] - one) * (head + (one - head) * min(max((sa + r) * inv_span, zero), one))
+                        k = (tex[i, 1] - one) * min(max(h0 + h1 * sa, head), one)
                         rr = cr + k * dr
                         gg = cg + k * dg
                         bb = cb + k * db
