@@ -100,7 +100,8 @@ def test_streaks_run_on_through_the_caps_instead_of_ringing_them():
     ratios = []
     for i in range(20):
         yc = 30 + 60 * i
-        rim = img[np.round(yc + 12 * np.sin(angle)).astype(int), np.round(90 + 12 * np.cos(angle)).astype(int)]
+        rows = np.round(yc + 12 * np.sin(angle)).astype(int)
+        rim = img[rows, np.round(90 + 12 * np.cos(angle)).astype(int)]
         across = img[yc - 12:yc + 13, 60]
         ratios.append(rim.std() / across.std())
     assert np.median(ratios) > 0.6

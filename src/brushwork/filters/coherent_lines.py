@@ -18,7 +18,8 @@ from ..fields.etf import EtfEta, EtfIterations, EtfRadius
 from ..params import Params, param
 from ..registry import register
 from .bilateral import RangeSigma, SpatialSigma
-from .flow_dog import EdgeIterations, EdgeSmoothing, LineThreshold, coherent_lines, edge_prefilter, etf_tangent
+from .flow_dog import (EdgeIterations, EdgeSmoothing, LineThreshold, coherent_lines, edge_prefilter,
+                       etf_tangent)
 from .isotropic_dog import EdgeSensitivity, EdgeSigma, LineHysteresis, as_line_drawing
 from .oriented_bilateral import GradientSigma
 
@@ -41,7 +42,7 @@ class CoherentLinesParams(Params):
     edge_iterations: EdgeIterations  # Kang 2009's FBL rounds before the FDoG
     spatial_sigma: SpatialSigma
     range_sigma: RangeSigma
-    gradient_sigma: GradientSigma = 2.0  # wider than the abstraction's 1: texture goes, the FDoG draws the lines
+    gradient_sigma: GradientSigma = 2.0  # wider than the abstraction's 1: texture goes, the FDoG draws lines
     line_hysteresis: LineHysteresis = 0.2  # on 1 + tanh(H): a line must reach H < -1.1 somewhere
 
 

@@ -70,7 +70,8 @@ class XDogParams(Params):
     range_sigma: RangeSigma
 
 
-@register("xdog", params=XDogParams, kind="image", references=["winnemoller2012", "kyprianidis2008", "winnemoller2006"])
+@register("xdog", params=XDogParams, kind="image",
+          references=["winnemoller2012", "kyprianidis2008", "winnemoller2006"])
 def xdog(image: np.ndarray, params: XDogParams | None = None, /, **overrides) -> np.ndarray:
     """eXtended difference of Gaussians: sketches, black-and-white thresholding, woodcut, hatching.
 

@@ -179,7 +179,8 @@ def _paint(strokes, p: RenderParams, canvas, seed, window, with_alpha: bool, wit
     f = np.float32
     _render_kernels.rasterize(planes, table, sint, sflt, ptr, items, perm.astype(np.int64), band_rows,
                               texture, f(SUB_BINS / p.bristle_width), f(_THICKNESS), arc,
-                              f(_HEAD), f(p.bristle_fray), f(np.abs(texture[..., 1] - 1).max()), bool(p.brush_texture), bool(with_height), bool(with_alpha))
+                              f(_HEAD), f(p.bristle_fray), f(np.abs(texture[..., 1] - 1).max()),
+                              bool(p.brush_texture), bool(with_height), bool(with_alpha))
     return planes
 
 
