@@ -371,8 +371,8 @@ def _sweep_temporaries(out_path: Path) -> None:
             if pattern.match(p.name) and p.is_file():
                 p.unlink()
                 log.info("removed %s, left by an earlier render that was killed", p)
-    except OSError:
-        pass  # a folder we cannot list: writing the output will say so
+    except OSError as exc:  # a folder we cannot list: writing the output will say so
+        log.debug("could not look for old temporaries beside %s: %s", out_path, exc)
 
 
 def _find_cuts(reader, params) -> tuple[list[int], int]:
