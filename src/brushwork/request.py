@@ -30,7 +30,7 @@ import tomllib
 from collections.abc import Mapping
 from typing import Any, Literal
 
-from pydantic import Field, field_validator
+from pydantic import Field, ValidationError, field_validator
 
 from .errors import InputError, ParameterError, suggest
 from .io.encoding import EncoderParams
@@ -282,13 +282,9 @@ class RenderRequest(Params):
         out["seed"] = 0 if seed is None else seed  # reproducible by default, on every front end
         try:
             return cls.model_validate(out)
-        except Exception as exc:  # only the seed can still be wrong here
-            from pydantic import ValidationError
-
-            if isinstance(exc, ValidationError):
-                raise ParameterError(cls._explain(exc).replace(cls.technique_name(),
-                                                                "render request", 1)) from None
-            raise
+        except ValidationError as exc:  # only the seed can still be wrong here
+            raise ParameterError(cls._explain(exc).replace(cls.technique_name(),
+                                                            "render request", 1)) from None
 
     def for_video(self, video: Mapping[str, Any] | None = None) -> "RenderRequest":
         """This request as a video render (its video section filled in with defaults)."""
