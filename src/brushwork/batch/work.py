@@ -131,6 +131,18 @@ def assemble_task(plan) -> tuple[dict, float]:
     return assemble(plan).report(), time.perf_counter() - t0
 
 
+def longest_first(shots) -> list[int]:
+    """The order to submit a plan's shots in: most frames to stylize first (a segment's lead
+    included), ties in frame order.
+
+    Both executors start tasks in the order they are submitted, so this is the longest-
+    processing-time rule: a long shot submitted last would run alone while the other workers
+    idle (on a 4-shot clip whose first shot was a third of the frames, two workers waited
+    3 s of 24 for it).
+    """
+    return sorted(range(len(shots)), key=lambda i: (-(shots[i].lead + shots[i].frames), i))
+
+
 def reason(exc: BaseException) -> str:
     """A task's failure in one line."""
     if isinstance(exc, BrushworkError):
@@ -272,7 +284,7 @@ def _drive(pool: Executor, todo: list[_File], records: Records, results: dict, p
             if what == "plan":
                 f.plan = value
                 f.shots_left = set(range(len(value.shots)))
-                for i in sorted(f.shots_left):
+                for i in longest_first(value.shots):
                     submit(f, "shot", shot_task, value, i, shot=i)
             elif what == "shot":
                 f.shots_left.discard(shot)
