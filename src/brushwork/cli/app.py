@@ -25,7 +25,7 @@ import click
 
 from ..server.client import NO_SERVER_FLAG
 
-__all__ = ["cli", "Mode", "ProgressBar", "stderr_console", "DEFAULT_DEMO", "BrushworkCommand",
+__all__ = ["cli", "Mode", "ProgressBar", "stderr_console", "note", "DEFAULT_DEMO", "BrushworkCommand",
            "BrushworkGroup", "GLOBAL_FLAGS", "BOOLEAN_WORDS", "flag_values", "hoist_globals",
            "Seed", "SEED", "choose_seed"]
 
@@ -163,7 +163,7 @@ def choose_seed(seed, mode: Mode, layers=None) -> int | None:
     if seed == Seed.RANDOM:
         seed = Seed.draw()
         if not mode.quiet:
-            stderr_console().print(f"seed {seed}", style="dim", highlight=False)
+            note(f"seed {seed}")
         return seed
     if seed is None:
         return None if (layers or {}).get("seed") is not None else 0
@@ -182,6 +182,12 @@ def stderr_console():
     from rich.console import Console
 
     return Console(stderr=True)
+
+
+def note(text: str, *, alarm: bool = False) -> None:
+    """One line on stderr, dim (red with *alarm*) on a terminal and plain elsewhere: what a
+    command says it did.  click's, not rich's: importing rich is 25 ms of a cold ``run``."""
+    click.secho(text, err=True, dim=not alarm, fg="red" if alarm else None)
 
 
 class Terminated(BaseException):

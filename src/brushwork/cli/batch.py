@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import click
 
-from .app import SEED, BrushworkCommand, Mode, ProgressBar, choose_seed, cli, stderr_console
+from .app import SEED, BrushworkCommand, Mode, ProgressBar, choose_seed, cli, note
 from .options import collect_overrides, option_for, parameter_options
 
 __all__ = ["batch_command"]
@@ -153,7 +153,6 @@ def _summary(result, mode: Mode) -> None:
                           "" if f.status == "skipped" else f"{f.seconds:.1f}", f.reason or "")
         console.print(table)
     if not mode.quiet:
-        stderr_console().print(
-            f"{len(result.done)} done, {len(result.skipped)} skipped, {len(result.failed)} "
-            f"failed in {result.seconds:.1f} s" if result.files else "no image or video found",
-            style="red" if result.failed else "dim", highlight=False)
+        note(f"{len(result.done)} done, {len(result.skipped)} skipped, {len(result.failed)} "
+             f"failed in {result.seconds:.1f} s" if result.files else "no image or video found",
+             alarm=bool(result.failed))

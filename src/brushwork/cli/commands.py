@@ -16,7 +16,7 @@ from pathlib import Path
 import click
 
 from .app import (SEED, DEFAULT_DEMO, BrushworkCommand, Mode, ProgressBar, choose_seed,
-                  stderr_console, cli)
+                  note, cli)
 
 def _registry():
     from .. import registry
@@ -314,15 +314,15 @@ def _run(tech, preset, input: str, output: str, config, seed, values, guides, gi
         cuts = ", ".join(f"{c} ({c / fps:.2f} s" + (f"; input frame {c + start}" if start else "")
                          + ")" for c in result.cuts[:20])
         more = f" and {len(result.cuts) - 20} more" if len(result.cuts) > 20 else ""
-        note = (f"wrote {result.output} ({result.frames} frames at {fps:g} fps, "
+        line = (f"wrote {result.output} ({result.frames} frames at {fps:g} fps, "
                 f"{shots} shot{'s' if shots != 1 else ''}, {result.temporal}, "
                 f"{result.frames / max(result.seconds, 1e-9):.1f} fps)"
                 + (f"; scene cuts at frames {cuts}{more}" if cuts else "; no scene cut"))
     elif result.strokes is not None:
-        note = f"wrote {result.output} ({result.strokes} strokes)"
+        line = f"wrote {result.output} ({result.strokes} strokes)"
     else:
-        note = f"wrote {result.output}"
-    stderr_console().print(note, style="dim", highlight=False, soft_wrap=True)
+        line = f"wrote {result.output}"
+    note(line)
 
 
 @cli.command("demo")

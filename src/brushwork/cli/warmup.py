@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import click
 
-from .app import Mode, ProgressBar, cli, stderr_console
+from .app import Mode, ProgressBar, cli, note
 
 __all__ = ["warmup_command", "Task", "warmup_tasks", "run_task", "SIZE"]
 
@@ -214,10 +214,9 @@ def warmup_command(mode: Mode, only: str | None, jobs: int | None, dry_run: bool
     if not mode.quiet:
         looks = sum(len(t.items) for t in tasks if t.kind == "looks")
         paths = sum(len(t.items) for t in tasks if t.kind == "video")
-        stderr_console().print(
-            f"warmup: {looks} looks and {paths} video paths in {time.perf_counter() - t0:.1f} s "
-            f"({compiled:.1f} s compiling, {jobs} process{'es' if jobs > 1 else ''}); every "
-            "kernel is in numba's cache now", style="dim", highlight=False, soft_wrap=True)
+        note(f"warmup: {looks} looks and {paths} video paths in {time.perf_counter() - t0:.1f} s "
+             f"({compiled:.1f} s compiling, {jobs} process{'es' if jobs > 1 else ''}); every "
+             "kernel is in numba's cache now")
 
 
 def _worker_start() -> None:
