@@ -4,6 +4,7 @@ frame ranges, rotation, image sequences, bad files, atomic writes."""
 from __future__ import annotations
 
 import hashlib
+import os
 from fractions import Fraction
 from pathlib import Path
 
@@ -221,6 +222,38 @@ def test_odd_sizes_decode_at_their_exact_size(tmp_path, size):
     cap.release()
     assert ok and bgr.shape == (h, w, 3)
     assert np.abs(bgr[..., ::-1] / 255.0 - img).mean() < 0.03
+
+
+_ENCODE_ON = """
+import hashlib, os, sys
+import numpy as np
+os.sched_setaffinity(0, {int(c) for c in sys.argv[1].split(",")})
+from brushwork.io.video import VideoReader, VideoWriter
+with VideoReader(sys.argv[2], stop=12) as r, VideoWriter(sys.argv[3], fps=25) as w:
+    for f in r:
+        w.write(f)
+print(hashlib.sha256(open(sys.argv[3], "rb").read()).hexdigest())
+"""
+
+
+@pytest.mark.skipif(not hasattr(os, "sched_getaffinity") or len(os.sched_getaffinity(0)) < 2,
+                    reason="needs two cores to compare")
+def test_the_same_frames_make_the_same_file_on_one_core_or_two(tmp_path):
+    """x264 left to itself takes as many threads as the process has cores, and its output
+    depends on the count: a cluster node would encode other frames than this machine."""
+    import subprocess
+    import sys
+
+    src = tmp_path / "src.mp4"
+    with VideoReader(BBB, start=40, stop=52) as r, VideoWriter(src, fps=25, crf=10) as w:
+        for f in r:
+            w.write(small(f, (256, 144)))
+    cores = sorted(os.sched_getaffinity(0))
+    digests = [subprocess.run([sys.executable, "-c", _ENCODE_ON, which, str(src),
+                               str(tmp_path / f"out{i}.mp4")], capture_output=True, text=True,
+                              check=True).stdout for i, which in
+               enumerate([str(cores[0]), f"{cores[0]},{cores[1]}"])]
+    assert digests[0] == digests[1]
 
 
 def test_is_video_file_sniffs_content(tmp_path, keyed):

@@ -8,7 +8,7 @@ from typing import Literal
 
 from ..params import Params, param
 
-__all__ = ["X264_PRESETS", "DEFAULT_CRF", "DEFAULT_PRESET", "EncoderParams"]
+__all__ = ["X264_PRESETS", "DEFAULT_CRF", "DEFAULT_PRESET", "X264_THREADS", "EncoderParams"]
 
 X264_PRESETS = ("ultrafast", "superfast", "veryfast", "faster", "fast", "medium", "slow",
                 "slower", "veryslow")
@@ -22,6 +22,13 @@ DEFAULT_PRESET = "fast"
 "medium"'s time, for a file of the same size and 0.3 dB lower PSNR (measured on Big Buck
 Bunny, 48 frames: medium 40.6 dB, fast 40.2 dB, veryfast 38.1 dB)."""
 
+
+X264_THREADS = 2
+"""x264's threads, the same on every machine: its output depends on how many it uses (frame
+threads bound the motion search), and by default it takes as many as the machine has cores, so
+a video rendered on a cluster node of 16 cores would not decode to the frames of one rendered
+here.  Two: on a 2-core machine what x264 chose by itself, so the files are those it made
+before; a one-core batch worker's encoder borrows at most one more thread."""
 
 
 class EncoderParams(Params):

@@ -31,7 +31,9 @@ Writing
     by whole chroma samples (2 pixels), so padding would change the decoded size.  PyAV,
     FFmpeg and OpenCV decode it at the exact size; hardware decoders and some browsers do not
     play 4:4:4 (crop to even sizes for those).  Frames get the timestamps ``i / fps``
-    (constant frame rate).  It writes
+    (constant frame rate).  x264 runs with :data:`~brushwork.io.encoding.X264_THREADS`
+    threads on every machine (its output depends on the count), so the same frames make the
+    same file on any machine.  It writes
     a hidden temporary file in the target folder and renames it over the final path at
     :meth:`VideoWriter.close`; :meth:`VideoWriter.abort` (or an exception inside ``with``)
     removes it, so the final path is never half-written.  ``audio_from`` copies the first audio
@@ -52,7 +54,7 @@ import numpy as np
 
 from ..errors import InputError, ParameterError
 from ..image import check_image, to_rgb
-from .encoding import DEFAULT_CRF, DEFAULT_PRESET, X264_PRESETS, EncoderParams
+from .encoding import DEFAULT_CRF, DEFAULT_PRESET, X264_PRESETS, X264_THREADS, EncoderParams
 from ._audio import AUDIO_COPY_CODECS, AudioTrack, audio_format
 from .containers import CONTAINER_NAMES, import_av, check_input, is_video_file, sniff_container
 from .atomic import commit, temporary_path
@@ -330,7 +332,8 @@ class VideoWriter:
         self._container = av.open(os.fspath(self._tmp), "w", format=self._format,
                                   options={"movflags": "+faststart"})
         s = self._container.add_stream("libx264", rate=self.fps,
-                                       options={"crf": str(self.crf), "preset": self.preset})
+                                       options={"crf": str(self.crf), "preset": self.preset,
+                                                "threads": str(X264_THREADS)})
         self._pix_fmt = "yuv444p" if (w % 2 or h % 2) else "yuv420p"  # see the module doc
         s.width, s.height, s.pix_fmt = w, h, self._pix_fmt
         cc = s.codec_context
