@@ -1,6 +1,6 @@
 """The same request gives the same MP4, byte for byte: twice in a row and twice at once, for
-every temporal method (the seed defaults to 0 for video; x264 is repeatable at sizes that are
-multiples of 16, see brushwork.video.driver's Repeatability)."""
+every temporal method, at any size (the seed defaults to 0 for video; see
+brushwork.video.driver's Repeatability)."""
 
 from __future__ import annotations
 
@@ -76,9 +76,7 @@ def test_two_renders_at_once_give_the_same_bytes(source, tmp_path):
 
 
 def test_every_method_gives_the_same_bytes_twice_at_once(source, tmp_path):
-    """Each case rendered by two processes at the same time gives one file.  (At sizes that
-    are not multiples of 16 this does not hold yet: see brushwork.video.driver's
-    Repeatability.)"""
+    """Each case rendered by two processes at the same time gives one file."""
     ctx = multiprocessing.get_context("spawn")
     with ProcessPoolExecutor(2, mp_context=ctx) as pool:
         futures = [[pool.submit(_render, spec, temporal, str(source), str(tmp_path / f"{k}{c}.mp4"))
@@ -86,3 +84,37 @@ def test_every_method_gives_the_same_bytes_twice_at_once(source, tmp_path):
         digests = [[f.result() for f in pair] for pair in futures]
     differ = [f"{t} ({s})" for (t, s), (a, b) in zip(CASES, digests) if a != b]
     assert not differ, f"two renders at once differ: {differ}"
+
+
+_RENDERS_IN_TURN = """
+import hashlib, sys
+from brushwork.request import RenderRequest
+from brushwork.video.driver import render
+request = RenderRequest.build("litwinowicz", video={"temporal": "per-frame",
+                                                    "driver": {"chunk_frames": 3}})
+for k in range(4):
+    out = f"{sys.argv[2]}/{k}.mp4"
+    render(request, sys.argv[1], out)
+    print(hashlib.sha256(open(out, "rb").read()).hexdigest())
+"""
+
+
+def test_renders_in_turn_in_a_one_thread_process_give_the_same_bytes_at_odd_sizes(tmp_path):
+    """One process, one thread (the driver's stages in turn, as a one-core batch worker runs
+    them): the encoder then runs where the renders' arrays come and go, and libx264 reads
+    memory it has not written; at 161 x 121 two of four files differed before the writer
+    filled the encoder's allocations (brushwork.io._heap)."""
+    import os
+    import subprocess
+    import sys
+
+    src = tmp_path / "in.mp4"
+    with VideoReader(clip("bigbuckbunny.mp4"), start=40, stop=46) as r, \
+            VideoWriter(src, fps=r.fps) as w:
+        for f in r:
+            w.write(cv2.resize(f, (161, 121), interpolation=cv2.INTER_AREA))
+    env = {**os.environ, "NUMBA_NUM_THREADS": "1"}
+    done = subprocess.run([sys.executable, "-c", _RENDERS_IN_TURN, str(src), str(tmp_path)],
+                          capture_output=True, text=True, env=env, check=True)
+    digests = done.stdout.split()
+    assert len(digests) == 4 and len(set(digests)) == 1, digests

@@ -56,6 +56,7 @@ from ..errors import InputError, ParameterError
 from ..image import check_image, to_rgb
 from .encoding import DEFAULT_CRF, DEFAULT_PRESET, X264_PRESETS, X264_THREADS, EncoderParams
 from ._audio import AUDIO_COPY_CODECS, AudioTrack, audio_format
+from ._heap import filled_allocations
 from .containers import CONTAINER_NAMES, import_av, check_input, is_video_file, sniff_container
 from .atomic import commit, temporary_path
 from .paths import check_target, error_reason, quote_path
@@ -363,14 +364,15 @@ class VideoWriter:
                              f"video is {self.size[0]} x {self.size[1]}")
         av = import_av()
         try:
-            if self._container is None:
-                self._setup(h, w)
             q = np.rint(img * np.float32(255)).astype(np.uint8)
-            vf = self._reformatter.reformat(av.VideoFrame.from_ndarray(q, format="rgb24"),
-                                            format=self._pix_fmt, dst_colorspace="itu709",
-                                            dst_color_range=1)
-            vf.pts = self.frames_written
-            self._mux(self._video.encode(vf))
+            with filled_allocations():  # x264 reads memory it has not written: see _heap
+                if self._container is None:
+                    self._setup(h, w)
+                vf = self._reformatter.reformat(av.VideoFrame.from_ndarray(q, format="rgb24"),
+                                                format=self._pix_fmt, dst_colorspace="itu709",
+                                                dst_color_range=1)
+                vf.pts = self.frames_written
+                self._mux(self._video.encode(vf))
             self.frames_written += 1
             if self._audio is not None:
                 self._audio.mux_until(float(self.frames_written / self.fps))
@@ -394,7 +396,8 @@ class VideoWriter:
             raise InputError(f"{self._where}: no frames were written")
         av = import_av()
         try:
-            self._mux(self._video.encode(None))
+            with filled_allocations():
+                self._mux(self._video.encode(None))
             if self._audio is not None:
                 self._audio.mux_until(float("inf"))
                 self._audio.close()

@@ -107,16 +107,12 @@ Threads
     estimated, masks included, on shrunk frames (:class:`._pipeline.CoarseMotion`).
 Repeatability
     The frames a resumed render writes are bit for bit those of an uninterrupted one (the
-    tests compare them as PNG frames).  After H.264 encoding they are equal exactly when the
-    encoder is repeatable, and FFmpeg's x264 here is not always: at 128 x 80 every temporal
-    method gave one file from two renders at once (tests/video/test_repeatability.py), but
-    at 160 x 128 and 161 x 121 two renders at once of litwinowicz gave 2-5 different files in
-    8 tries, the second chunk's decoded frames up to 49 levels apart, from stylized frames
-    that were identical byte for byte; also with one x264 thread, with the driver's stages
-    in turn, with the allocator untuned, with the frames padded to whole macroblocks (x264's
-    ``crop-rect``) and with the YUV planes' line padding zeroed, while the same frames encoded
-    by VideoWriter outside the driver, in the same kind of pool, gave one file every time.  The cause is not
-    found (x264 reading memory it did not write is the suspicion).  Frames written as PNG are
+    tests compare them as PNG frames), and so are the H.264 files: libx264 reads memory it
+    has not written, so the same frames used to encode to other files in a process whose
+    heap had held other things (two renders at once of litwinowicz at 160 x 128 or 161 x 121
+    gave 2-5 different files in 8 tries, up to 49 levels apart); the writer now fills the
+    allocations made inside the encoder with one byte (:mod:`brushwork.io._heap`), and x264
+    has the same thread count on every machine.  Frames written as PNG are
     always the same.  The seed of a video request defaults to 0, so the same request paints
     the same frames.
     Another ``chunk_frames`` changes the encoding (each chunk starts with a keyframe), not the
