@@ -32,8 +32,8 @@ Writing
     FFmpeg and OpenCV decode it at the exact size; hardware decoders and some browsers do not
     play 4:4:4 (crop to even sizes for those).  Frames get the timestamps ``i / fps``
     (constant frame rate).  x264 runs with :data:`~brushwork.io.encoding.X264_THREADS`
-    threads on every machine (its output depends on the count), so the same frames make the
-    same file on any machine.  It writes
+    threads on every machine (its output depends on the count), so a machine's core count does
+    not change the file.  It writes
     a hidden temporary file in the target folder and renames it over the final path at
     :meth:`VideoWriter.close`; :meth:`VideoWriter.abort` (or an exception inside ``with``)
     removes it, so the final path is never half-written.  ``audio_from`` copies the first audio
