@@ -114,17 +114,6 @@ def _prefetch(typingctx, arr, index):
 LANES = 32  # values of a patch row summed by one call of _wssd
 
 
-def _masked_load(builder, n):
-    """The LLVM types of *n* float32 lanes and of *n* int32 lanes, and ``llvm.masked.load``
-    of n float32 lanes (pointer, alignment, mask, values of the masked-off lanes)."""
-    f32, i32 = ir.FloatType(), ir.IntType(32)
-    vf, vi, vb = ir.VectorType(f32, n), ir.VectorType(i32, n), ir.VectorType(ir.IntType(1), n)
-    load = cgutils.get_or_insert_function(
-        builder.module, ir.FunctionType(vf, [ir.PointerType(f32), i32, vb, vf]),
-        f"llvm.masked.load.v{n}f32.p0")
-    return vf, vi, load
-
-
 def _tree_sum(builder, v, n):
     """The sum of the *n* lanes of the LLVM float vector *v*, halves added pairwise (n/2
     pairs, then n/4, ... 1): a fixed order of additions, whatever the compiler."""
@@ -149,9 +138,13 @@ def _wssd(typingctx, a, ia, b, ib, w, iw, m):
         return None
 
     def codegen(context, builder, signature, args):
-        i32, i64 = ir.IntType(32), ir.IntType(64)
+        f32, i32, i64 = ir.FloatType(), ir.IntType(32), ir.IntType(64)
         half = LANES // 2
-        vf, vi, load = _masked_load(builder, half)
+        vf, vi = ir.VectorType(f32, half), ir.VectorType(i32, half)
+        vb = ir.VectorType(ir.IntType(1), half)
+        load = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(vf, [ir.PointerType(f32), i32, vb, vf]),
+            f"llvm.masked.load.v{half}f32.p0")
         mm = context.cast(builder, args[6], signature.args[6], types.int32)
         lanes = ir.Constant(vi, list(range(half)))
         zero = ir.Constant(vf, [0.0] * half)
@@ -189,9 +182,13 @@ def _ssd(typingctx, a, ia, b, ib, m):
         return None
 
     def codegen(context, builder, signature, args):
-        i32 = ir.IntType(32)
+        f32, i32 = ir.FloatType(), ir.IntType(32)
         n = STAT_LANES
-        vf, vi, load = _masked_load(builder, n)
+        vf, vi = ir.VectorType(f32, n), ir.VectorType(i32, n)
+        vb = ir.VectorType(ir.IntType(1), n)
+        load = cgutils.get_or_insert_function(
+            builder.module, ir.FunctionType(vf, [ir.PointerType(f32), i32, vb, vf]),
+            f"llvm.masked.load.v{n}f32.p0")
         mm = context.cast(builder, args[4], signature.args[4], types.int32)
         one = builder.insert_element(ir.Constant(vi, ir.Undefined), mm, i32(0))
         splat = builder.shuffle_vector(one, ir.Constant(vi, ir.Undefined),
