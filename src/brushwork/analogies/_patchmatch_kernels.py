@@ -46,9 +46,7 @@ one process): prefetching the patches of the candidates that pass their bound (n
 drawing a level of candidates for the block's row in one SIMD loop (40 % slower); both
 coordinates from one splitmix64 value (no change, another field); a first bound of the far
 candidates (spans > 16 px) from the window means quantized to a byte, 0.9 MB instead of the
-19.7 MB of statistics (slower); blocks of 8, 32 or 64 columns (within the noise of 16);
-keeping only the candidates under the best in the bound pass, without a branch, so that
-the measuring pass loops over those only (17 % slower).
+19.7 MB of statistics (slower); blocks of 8, 32 or 64 columns (within the noise of 16).
 
 Races: a sweep updates the field in place, but each of its tasks (a row, or a block of columns)
 reads and writes only its own pixels, so the result does not depend on how tasks are shared
