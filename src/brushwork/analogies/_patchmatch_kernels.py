@@ -112,18 +112,6 @@ def _prefetch(typingctx, arr, index):
 LANES = 32  # values of a patch row summed by one call of _wssd
 
 
-def _tree_sum(builder, v, n):
-    """The sum of the *n* lanes of the LLVM float vector *v*, halves added pairwise (n/2
-    pairs, then n/4, ... 1): a fixed order of additions, whatever the compiler."""
-    i32 = ir.IntType(32)
-    while n > 1:
-        n //= 2
-        lo = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, n), list(range(n))))
-        hi = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, n), list(range(n, 2 * n))))
-        v = builder.fadd(lo, hi)
-    return builder.extract_element(v, i32(0))
-
-
 @intrinsic
 def _wssd(typingctx, a, ia, b, ib, w, iw, m):
     """``sum_{l < m} w[iw+l] (a[ia+l] - b[ib+l])^2`` over up to :data:`LANES` consecutive
@@ -163,7 +151,15 @@ def _wssd(typingctx, a, ia, b, ib, w, iw, m):
             e = builder.fsub(vals[0], vals[1])
             return builder.fmul(builder.fmul(e, e), vals[2])
 
-        return _tree_sum(builder, builder.fadd(chunk(0), chunk(half)), half)
+        v = builder.fadd(chunk(0), chunk(half))
+        n = half
+        while n > 1:
+            n //= 2
+            lo = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, n), list(range(n))))
+            hi = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, n),
+                                                          list(range(n, 2 * n))))
+            v = builder.fadd(lo, hi)
+        return builder.extract_element(v, i32(0))
 
     return types.float32(a, ia, b, ib, w, iw, m), codegen
 
@@ -180,7 +176,7 @@ def _ssd(typingctx, a, ia, b, ib, m):
         return None
 
     def codegen(context, builder, signature, args):
-        f32, i32 = ir.FloatType(), ir.IntType(32)
+        f32, i32, i64 = ir.FloatType(), ir.IntType(32), ir.IntType(64)
         n = STAT_LANES
         vf, vi = ir.VectorType(f32, n), ir.VectorType(i32, n)
         vb = ir.VectorType(ir.IntType(1), n)
@@ -199,7 +195,14 @@ def _ssd(typingctx, a, ia, b, ib, m):
             idx = context.cast(builder, args[k + 1], signature.args[k + 1], types.int64)
             vals.append(builder.call(load, [builder.gep(ary.data, [idx]), i32(4), mask, zero]))
         e = builder.fsub(vals[0], vals[1])
-        return _tree_sum(builder, builder.fmul(e, e), n)
+        v = builder.fmul(e, e)
+        while n > 1:
+            n //= 2
+            lo = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, n), list(range(n))))
+            hi = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, n),
+                                                          list(range(n, 2 * n))))
+            v = builder.fadd(lo, hi)
+        return builder.extract_element(v, i32(0))
 
     return types.float32(a, ia, b, ib, m), codegen
 
