@@ -33,21 +33,6 @@ passes (:func:`_search`): draw every candidate and prefetch its bound's cache li
 each pixel's candidates as soon as they are drawn.  (Prefetching the patches of the
 candidates that pass their bound as well was slower: some 16 lines each.)
 
-Lower bounds (:func:`patch_stats`): the weighted means and spread of each quarter of the window
-(rows ``0..r`` / ``r+1..2r`` times the same columns), 16 values for RGB, one aligned cache
-line a pixel.  They reject more candidates than the whole window's means and spread did
-(random-search patches measured 2.5 -> 1.6 a pixel and sweep at 640x480, propagated ones
-0.80 -> 0.73), and once rows ``0..r`` are summed, the lower quarters' bound is added to see
-whether the rest can still come under the best (:func:`patch_cost`).  Neither changes the
-field: a candidate is dropped only when its distance is provably not below the best.
-
-Tried and not kept (2026-12-21, the same field or a statistically equal one, measured A/B in
-one process): prefetching the patches of the candidates that pass their bound (no change);
-drawing a level of candidates for the block's row in one SIMD loop (40 % slower); both
-coordinates from one splitmix64 value (no change, another field); a first bound of the far
-candidates (spans > 16 px) from the window means quantized to a byte, 0.9 MB instead of the
-19.7 MB of statistics (slower); blocks of 8, 32 or 64 columns (within the noise of 16).
-
 Races: a sweep updates the field in place, but each of its tasks (a row, or a block of columns)
 reads and writes only its own pixels, so the result does not depend on how tasks are shared
 among threads.  Random numbers come from a counter-based generator (splitmix64 of the seed,

@@ -22,13 +22,10 @@ crosses the whole image in one sweep (the jump-flood schedule of GPU PatchMatch,
 before, moved it 3 px per iteration for 8 candidates a pixel; the sweeps give the same mean
 cost at 640x480 for 2).  The random search follows the paper: candidates ``v0 + w alpha^i R_i``
 around the match v0 it starts from.  They are drawn first and each gets a lower bound of its
-distance from the weighted means and spreads of the four quarters of its window (over a
-region of weight W the distance splits into ``W`` times the means' squared difference plus
-that of the deviations from the means, and the latter is at least ``W (sigma_s -
-sigma_t)^2`` by the triangle inequality; exact); the memory reads of the bounds are
-independent, so the processor overlaps them, and a candidate whose bound already exceeds the
-best is never read further.  Once the upper rows of a patch are summed, the lower quarters'
-bound is added, and the sum stops when the two reach the best.  Patch
+distance from the weighted patch means and spreads (with the weights summing to 1 the
+distance splits into the means' squared difference plus that of the deviations from the
+means, and the latter is at least ``(sigma_s - sigma_t)^2`` by Cauchy-Schwarz; exact); the memory reads of the bounds are independent, so the processor overlaps
+them, and a candidate whose bound already exceeds the best is never read further.  Patch
 distances stop as soon as the partial sum reaches the best so far (the paper's early
 termination).  Patches that cross the border are clamped to it (replicated edge), so every
 target pixel can be a match.
@@ -114,11 +111,9 @@ class Problem(NamedTuple):
     """A matching problem in the kernels' layout: the window channels of source and target
     ``(H, W, nw)`` flattened to 1-D (``sw``, ``tw``), the centre-only channels
     ``(H, W, n_pt)`` (``sp``, ``tp``), all scaled by the square roots of their weights, the
-    weighted means and spread of the window channels over each quarter of the window
-    ``(H, W, 4 (nw + 1))`` (``sm``, ``tm``, for lower bounds of the distance, see
-    :func:`._patchmatch_kernels.patch_stats`; one region for r = 0, ``(H, W, 0)`` when ``nw``
-    is 0), the window weight of every value of a patch row, ``(2r+1, (2r+1) nw)`` flattened
-    (``g``), the radius ``r`` and ``nw``."""
+    window channels' weighted patch means and their spread ``(H, W, nw + 1)`` (``sm``,
+    ``tm``, for a lower bound of the distance; ``(H, W, 0)`` when ``nw`` is 0), the window weight of every value of a patch row, ``(2r+1, (2r+1) nw)``
+    flattened (``g``), the radius ``r`` and ``nw``."""
 
     sw: np.ndarray
     tw: np.ndarray
