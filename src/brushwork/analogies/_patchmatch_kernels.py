@@ -149,49 +149,6 @@ def _wssd(typingctx, a, ia, b, ib, w, iw, m):
     return types.float32(a, ia, b, ib, w, iw, m), codegen
 
 
-STAT_LANES = 16  # values of the lower bound's statistics summed by one call of _ssd
-
-
-@intrinsic
-def _ssd(typingctx, a, ia, b, ib, m):
-    """``sum_{l < m} (a.ravel()[ia+l] - b.ravel()[ib+l])^2`` over up to :data:`STAT_LANES`
-    consecutive values of two C-contiguous float32 arrays, in SIMD, the lanes added in a fixed
-    tree (8 pairs, 4, 2, 1) like :func:`_wssd`; lanes past *m* are never read."""
-    if not all(isinstance(t, types.Array) and t.dtype == types.float32 for t in (a, b)):
-        return None
-
-    def codegen(context, builder, signature, args):
-        f32, i32, i64 = ir.FloatType(), ir.IntType(32), ir.IntType(64)
-        n = STAT_LANES
-        vf, vi = ir.VectorType(f32, n), ir.VectorType(i32, n)
-        vb = ir.VectorType(ir.IntType(1), n)
-        load = cgutils.get_or_insert_function(
-            builder.module, ir.FunctionType(vf, [ir.PointerType(f32), i32, vb, vf]),
-            f"llvm.masked.load.v{n}f32.p0")
-        mm = context.cast(builder, args[4], signature.args[4], types.int32)
-        one = builder.insert_element(ir.Constant(vi, ir.Undefined), mm, i32(0))
-        splat = builder.shuffle_vector(one, ir.Constant(vi, ir.Undefined),
-                                       ir.Constant(vi, [0] * n))
-        mask = builder.icmp_signed("<", ir.Constant(vi, list(range(n))), splat)
-        zero = ir.Constant(vf, [0.0] * n)
-        vals = []
-        for k in (0, 2):
-            ary = context.make_array(signature.args[k])(context, builder, args[k])
-            idx = context.cast(builder, args[k + 1], signature.args[k + 1], types.int64)
-            vals.append(builder.call(load, [builder.gep(ary.data, [idx]), i32(4), mask, zero]))
-        e = builder.fsub(vals[0], vals[1])
-        v = builder.fmul(e, e)
-        while n > 1:
-            n //= 2
-            lo = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, n), list(range(n))))
-            hi = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, n),
-                                                          list(range(n, 2 * n))))
-            v = builder.fadd(lo, hi)
-        return builder.extract_element(v, i32(0))
-
-    return types.float32(a, ia, b, ib, m), codegen
-
-
 @kernel(inline="always")
 def _clamp(v, hi):
     return min(max(v, 0), hi)
@@ -218,13 +175,13 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound):
         d += e * e
     if d >= bound or nw == 0:
         return d
-    rest, split = np.float32(0.0), -1  # a lower bound of the rows after row *split*
-    if bound < np.inf:  # a lower bound first: the regions' means and spreads (see _bound)
-        top, rest = _stat_halves(sm, tm, nw, sy, sx, ty, tx)
-        lb = d + top + rest
+    if bound < np.inf:  # a lower bound first: the means' and spreads' share (see _bound)
+        lb = d
+        for c in range(nw + 1):
+            e = sm[sy, sx, c] - tm[ty, tx, c]
+            lb += e * e
         if lb * np.float32(0.9999) >= bound:  # a margin for the rounding of the means
             return lb
-        split = r if rest > 0 else -1
     n = (2 * r + 1) * nw
     if sy >= r and sx >= r and ty >= r and tx >= r and sy + r < hs and sx + r < ws \
             and ty + r < ht and tx + r < wt:  # both windows inside (the common case)
@@ -233,18 +190,13 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound):
         ss, st, un = np.uint64(ws * nw), np.uint64(wt * nw), np.uint64(n)
         go = np.uint64(0)
         for i in range(2 * r + 1):
-            if n <= LANES:  # one call a row (the same sum as the loop below)
-                row = _wssd(sw, so, tw, to, g, go, n)
-            else:
-                row = np.float32(0.0)
-                for k in range(0, n, LANES):
-                    u = np.uint64(k)
-                    row += _wssd(sw, so + u, tw, to + u, g, go + u, min(LANES, n - k))
+            row = np.float32(0.0)
+            for k in range(0, n, LANES):
+                u = np.uint64(k)
+                row += _wssd(sw, so + u, tw, to + u, g, go + u, min(LANES, n - k))
             d += row
             if d >= bound:
                 return d
-            if i == split and (d + rest) * np.float32(0.9999) >= bound:
-                return d + rest  # the rows summed and a bound of the others reach it
             so, to, go = so + ss, to + st, go + un
         return d
     for i in range(2 * r + 1):  # clamped to the border (replicated edge)
@@ -259,8 +211,6 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound):
         d += acc
         if d >= bound:
             return d
-        if i == split and (d + rest) * np.float32(0.9999) >= bound:
-            return d + rest
     return d
 
 
@@ -295,48 +245,19 @@ BLOCK = 16  # columns per task of a vertical sweep (rows of 16 values stay in th
 
 
 @kernel(inline="always")
-def _stat_distance(sm, tm, sy, sx, ty, tx):
-    """``sum_c (sm[sy, sx, c] - tm[ty, tx, c])^2`` over the statistics of :func:`patch_stats`
-    (a lower bound of the window channels' share of the patch distance), in SIMD."""
-    n = sm.shape[2]
-    i = np.uint64((sy * sm.shape[1] + sx) * n)
-    j = np.uint64((ty * tm.shape[1] + tx) * n)
-    d = np.float32(0.0)
-    for k in range(0, n, STAT_LANES):
-        u = np.uint64(k)
-        d += _ssd(sm, i + u, tm, j + u, min(STAT_LANES, n - k))
-    return d
-
-
-@kernel(inline="always")
-def _stat_halves(sm, tm, nw, sy, sx, ty, tx):
-    """:func:`_stat_distance` in two parts: the regions of the window's rows ``0..r`` and
-    those of rows ``r+1..2r`` (0 when the window is one region, see :func:`patch_stats`), the
-    latter a lower bound of what those rows add to the patch distance."""
-    n = sm.shape[2]
-    half = n // 2 if n > nw + 1 else n
-    i = np.uint64((sy * sm.shape[1] + sx) * n)
-    j = np.uint64((ty * tm.shape[1] + tx) * n)
-    top, bottom = np.float32(0.0), np.float32(0.0)
-    for k in range(0, half, STAT_LANES):
-        u = np.uint64(k)
-        top += _ssd(sm, i + u, tm, j + u, min(STAT_LANES, half - k))
-    for k in range(half, n, STAT_LANES):
-        u = np.uint64(k)
-        bottom += _ssd(sm, i + u, tm, j + u, min(STAT_LANES, n - k))
-    return top, bottom
-
-
-@kernel(inline="always")
 def _bound(sp, tp, sm, tm, sy, sx, ty, tx):
     """A lower bound of the patch distance: the centre-only channels' exact share plus
-    :func:`_stat_distance`, the squared differences of the weighted means and spreads of the
-    window's regions (see :func:`patch_stats` for why it is a lower bound)."""
+    ``sum_c (mean_s - mean_t)^2`` of the window channels' weighted patch means plus
+    ``(sigma_s - sigma_t)^2`` of their spreads (the distance is the means' share plus the
+    deviations', and the latter is at least that by Cauchy-Schwarz, as the weights sum to 1)."""
     d = np.float32(0.0)
     for c in range(sp.shape[2]):
         e = sp[sy, sx, c] - tp[ty, tx, c]
         d += e * e
-    return d + _stat_distance(sm, tm, sy, sx, ty, tx)
+    for c in range(sm.shape[2]):  # the means, then the spread (see Problem)
+        e = sm[sy, sx, c] - tm[ty, tx, c]
+        d += e * e
+    return d
 
 
 @kernel(inline="always")
@@ -460,92 +381,6 @@ def sweep(sw, tw, sp, tp, sm, tm, g, r, nw, nnf, cost, axis, direction, search_r
             if search_radius > 0:
                 _search(sw, tw, sp, tp, sm, tm, g, r, nw, nnf, cost, y, x0, x1,
                         search_radius, base, c_rows, l_rows, n_rows)
-
-
-@kernel(inline="always")
-def _first(part, r):
-    """The first window row (column) of part 0 or 1 of a window split in two (0..r, r+1..2r)."""
-    return 0 if part == 0 else r + 1
-
-
-@kernel(inline="always")
-def _last(part, parts, r):
-    """One past the last window row (column) of the part (the whole window when not split)."""
-    return r + 1 if parts == 2 and part == 0 else 2 * r + 1
-
-
-@parallel_kernel
-def patch_stats(img, ky, kx, out):
-    """The lower bound's statistics of every pixel's window, in *out* ``(H, W, Q (C + 1))``
-    for the window channels *img* ``(H, W, C)`` and the separable window weights
-    ``g[i, j] = ky[i] kx[j]`` (summing to 1), offsets clamped to the border as in
-    :func:`patch_cost`.
-
-    The window is cut into Q regions: rows ``0..r`` and ``r+1..2r`` times the same columns
-    (Q = 4; Q = 1 for r = 0).  Region q, of weight ``W_q = sum_{k in q} g_k``, gets the
-    values ``sqrt(W_q) m_qc`` (its weighted means) and ``sqrt(W_q) sigma_q`` (its spread,
-    ``sigma_q^2 = sum_{k in q} sum_c g_k (x_kc - m_qc)^2 / W_q``).  Why ``sum_q sum_c
-    (sqrt(W_q) (m_qc - m'_qc))^2 + (sqrt(W_q) (sigma_q - sigma'_q))^2`` is at most the
-    patch distance: over a region, the weighted squared difference of two patches is the
-    means' share ``W_q sum_c (m_qc - m'_qc)^2`` plus that of the deviations from the means
-    (the cross term vanishes), and the deviations' share is a squared weighted L2 distance,
-    at least the squared difference of the two norms ``sqrt(W_q) sigma_q`` (the triangle
-    inequality).  Sums in float64.
-    """
-    h, w, c = img.shape
-    r = ky.shape[0] // 2
-    split = 2 if r > 0 else 1
-    planes = c + 1  # the channels and the sum of their squares
-    n = w * planes
-    rows = np.empty((split, h, n), np.float64)  # each row's sums over the column parts
-    for y in prange(h):
-        pad = np.empty((w + 2 * r) * planes, np.float64)  # the row, edges replicated
-        for x in range(w + 2 * r):
-            xx = min(max(x - r, 0), w - 1)
-            sq = 0.0
-            for p in range(c):
-                v = np.float64(img[y, xx, p])
-                pad[x * planes + p] = v
-                sq += v * v
-            pad[x * planes + c] = sq
-        for s in range(split):
-            out_row = rows[s, y]
-            out_row[:] = 0.0
-            for j in range(_first(s, r), _last(s, split, r)):
-                k, o = kx[j], j * planes
-                for i in range(n):  # element-wise over (x, plane): vectorized
-                    out_row[i] += k * pad[o + i]
-    wy, wx = np.zeros(split), np.zeros(split)
-    for s in range(split):
-        for i in range(_first(s, r), _last(s, split, r)):
-            wy[s] += ky[i]
-            wx[s] += kx[i]
-    for y in prange(h):
-        acc = np.empty(n, np.float64)
-        for sv in range(split):
-            for sh in range(split):
-                acc[:] = 0.0
-                for i in range(_first(sv, r), _last(sv, split, r)):
-                    k, src = ky[i], rows[sh, min(max(y - r + i, 0), h - 1)]
-                    for t in range(n):
-                        acc[t] += k * src[t]
-                _spread(acc, wy[sv] * wx[sh], c, out[y], (sv * split + sh) * planes)
-
-
-@kernel(inline="always")
-def _spread(acc, wq, c, out, o):
-    """Row *out* ``(W, ...)`` from offset *o*: the means and spread of a region of weight *wq*
-    from its weighted sums *acc* ``(W (c + 1),)`` of the channels and of their squares."""
-    inv = 1.0 / wq if wq > 0.0 else 0.0  # a weightless region: all zero
-    root = np.sqrt(inv)
-    for x in range(out.shape[0]):
-        a = x * (c + 1)
-        var = acc[a + c]
-        for p in range(c):
-            m = acc[a + p]
-            var -= m * m * inv
-            out[x, o + p] = m * root
-        out[x, o + c] = np.sqrt(max(var, 0.0)) if wq > 0.0 else 0.0
 
 
 @parallel_kernel

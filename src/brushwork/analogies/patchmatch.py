@@ -145,32 +145,37 @@ def problem(source: np.ndarray, target: np.ndarray, weights, window_channels: in
     r = win.radius
     g = np.zeros((2 * r + 1, 2 * r + 1), np.float32)
     g[win.oy + r, win.ox + r] = win.g
-    sm, tm = (_patch_stats(rows.reshape(img.shape[:2] + (nw,)), g)
+    sm, tm = (_patch_means(rows.reshape(img.shape[:2] + (nw,)), g)
               for rows, img in ((sw, source), (tw, target)))
     g = np.ascontiguousarray(np.repeat(g, nw, axis=1)).reshape(-1)
     return Problem(sw, tw, sp, tp, sm, tm, g, r, nw)
 
 
-def _patch_stats(img: np.ndarray, g: np.ndarray) -> np.ndarray:
-    """The lower bound's statistics of every pixel's (clamped) window: the weighted means and
-    spread of each of the window's regions, ``(H, W, Q (C + 1))`` float32 (``(H, W, 0)``
-    without window channels; see :func:`._patchmatch_kernels.patch_stats`).  Each pixel's
-    values start on a 64-byte boundary when they are 16 (RGB: one cache line, one memory
-    read a random-search candidate)."""
-    from . import _patchmatch_kernels as K
+def _patch_means(img: np.ndarray, g: np.ndarray) -> np.ndarray:
+    """The *g*-weighted mean of every window channel over each pixel's (clamped) window, and
+    one more plane (when there are window channels): the spread ``sigma``, the square root of
+    the *g*-weighted sum over the window and its channels of the squared deviations from the
+    means (in float64, so that ``E[x^2] - m^2`` does not cancel)."""
+    import cv2
 
-    h, w, c = img.shape
-    r = g.shape[0] // 2
-    n = (4 if r > 0 else 1) * (c + 1) if c else 0
-    ky, kx = g.sum(axis=1, dtype=np.float64), g.sum(axis=0, dtype=np.float64)
-    if not np.allclose(np.outer(ky, kx), g, rtol=1e-5, atol=1e-9):
-        raise ParameterError("the patch window's weights must be separable (row weights times "
-                             "column weights), as window() makes them")
-    buf = np.empty(h * w * n + 16, np.float32)
-    skip = (-buf.ctypes.data % 64) // 4  # to the first 64-byte boundary
-    out = buf[skip:skip + h * w * n].reshape(h, w, n)
+    c = img.shape[2]
+    out = np.empty(img.shape[:2] + (c + (c > 0),), np.float32)
+    var = np.zeros(img.shape[:2], np.float64)
+    g = g.astype(np.float64)
+    ky, kx = g.sum(axis=1), g.sum(axis=0)  # the window's factors when it is separable
+    if np.allclose(np.outer(ky, kx), g, rtol=1e-6, atol=1e-9):  # uniform and Gaussian are
+        def smooth(a):
+            return cv2.sepFilter2D(a, cv2.CV_64F, kx, ky, borderType=cv2.BORDER_REPLICATE)
+    else:
+        def smooth(a):
+            return cv2.filter2D(a, cv2.CV_64F, g, borderType=cv2.BORDER_REPLICATE)
+    for i in range(c):
+        plane = img[..., i].astype(np.float64)
+        m = smooth(plane)
+        var += smooth(plane * plane) - m * m
+        out[..., i] = m
     if c:
-        K.patch_stats(np.ascontiguousarray(img), ky, kx, out)
+        out[..., c] = np.sqrt(np.maximum(var, 0.0))
     return out
 
 
