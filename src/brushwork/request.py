@@ -89,10 +89,10 @@ class VideoRequest(Params):
     temporal: str | None = param(
         None, "How frames are kept coherent (default: the best method for the technique's "
         "kind; per-frame is the flickering baseline).")
-    start: int | None = param(None, "First frame of the input's range (0-based; the frames before it are not read).", ge=0,
-                              unit="frames")
-    stop: int | None = param(None, "Frame of the input to stop before (excluded; default: the end).", ge=1,
-                             unit="frames")
+    start: int | None = param(None, "First frame of the input's range (0-based; the frames "
+                              "before it are not read).", ge=0, unit="frames")
+    stop: int | None = param(None, "Frame of the input to stop before (excluded; default: the "
+                             "end).", ge=1, unit="frames")
     fps: float | None = param(None, "Frame rate of an image-sequence input (default: 25).",
                               gt=0, le=1000)
     encoder: EncoderParams = _group("", EncoderParams)

@@ -39,7 +39,8 @@ from pydantic import field_validator
 
 from ..params import Params, param
 
-__all__ = ["BatchParams", "Item", "scan", "make_output_folder", "RECORD", "Records", "request_digest"]
+__all__ = ["BatchParams", "Item", "scan", "make_output_folder", "RECORD", "Records",
+           "request_digest"]
 
 RECORD = ".brushwork-batch.json"
 _RECORD_FORMAT = 1

@@ -25,8 +25,8 @@ import click
 
 from ..server.client import NO_SERVER_FLAG
 
-__all__ = ["cli", "Mode", "ProgressBar", "stderr_console", "note", "DEFAULT_DEMO", "BrushworkCommand",
-           "BrushworkGroup", "GLOBAL_FLAGS", "BOOLEAN_WORDS", "flag_values", "hoist_globals",
+__all__ = ["cli", "Mode", "ProgressBar", "stderr_console", "note", "DEFAULT_DEMO",
+           "BrushworkCommand", "BrushworkGroup", "GLOBAL_FLAGS", "BOOLEAN_WORDS", "flag_values", "hoist_globals",
            "Seed", "SEED", "choose_seed"]
 
 DEFAULT_DEMO = "abstraction:toon"

@@ -28,9 +28,9 @@ X264_THREADS = 2
 threads bound the motion search), and by default it takes as many as the machine has cores, so
 a video rendered on a cluster node of 16 cores would not decode to the frames of one rendered
 here (x264's SIMD code is written to give the bits of its C code, so the CPU's kind should not
-matter; that is x264's claim, not tested here).  Two: on a 2-core machine what x264 chose by itself, so the files are those it made
-before; a one-core batch worker's encoder borrows at most one more thread."""
-
+matter; that is x264's claim, not tested here).  Two: on a 2-core machine what x264 chose by
+itself, so the files are those it made before; a one-core batch worker's encoder borrows at
+most one more thread."""
 
 class EncoderParams(Params):
     """H.264 settings of a video output (x264)."""
