@@ -60,17 +60,31 @@ def command(in_dir: Path, out_dir: Path, how: list[str]) -> list[str]:
     return [*exe, "-q", "batch", "abstraction:toon", str(in_dir), str(out_dir), "--force", *how]
 
 
+def stolen() -> float:
+    """CPU seconds the hypervisor gave to other guests so far (``steal`` in /proc/stat; 0
+    where there is none): on a virtual machine a run that lost many took longer for it."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
 def run_once(in_dir: Path, out_dir: Path, how: list[str], threads: int | None = None) -> float:
     """Wall seconds of the whole command (the machine's load average after it is added to
-    :data:`LOAD` under *how*: timings on a shared machine mean little when it is high)."""
+    :data:`LOAD` under *how*, the CPU seconds stolen from this machine meanwhile to
+    :data:`STEAL`: timings on a shared machine mean little when either is high)."""
     from brushwork.batch.executors import usable_cores
 
     threads = str(threads or usable_cores())  # the 1-worker run's (a pool's get their share)
     env = {**os.environ, "NUMBA_NUM_THREADS": threads, "OMP_NUM_THREADS": threads}
-    t = time.perf_counter()
+    shutil.rmtree(out_dir, ignore_errors=True)  # a killed run's job folder would be resumed
+    steal, t = stolen(), time.perf_counter()
     r = subprocess.run(command(in_dir, out_dir, how), capture_output=True, text=True, env=env)
     seconds = time.perf_counter() - t
     LOAD.setdefault(" ".join(how), []).append(os.getloadavg()[0])
+    STEAL.setdefault(" ".join(how), []).append(stolen() - steal)
     if r.returncode != 0:
         raise RuntimeError(f"{' '.join(how)}: exit {r.returncode}: {r.stderr[-2000:]}")
     return seconds
@@ -78,6 +92,7 @@ def run_once(in_dir: Path, out_dir: Path, how: list[str], threads: int | None = 
 
 _SETUP: dict = {}
 LOAD: dict[str, list[float]] = {}
+STEAL: dict[str, list[float]] = {}
 
 
 def _setup(shots=4, frames=24, size=(320, 180)) -> Path:
@@ -146,11 +161,13 @@ def main() -> None:
               f"(flow-blend), {usable_cores()} cores usable, 1-worker threads "
               f"{args.threads or usable_cores()}, median of {args.repeat}")
         print(f"| setting | seconds (median) | speed-up vs 1 worker | load average "
-              f"({usable_cores()} cores) |")
-        print("|---|---|---|---|")
+              f"({usable_cores()} cores) | CPU-s stolen a run (max) | every run's seconds |")
+        print("|---|---|---|---|---|---|")
         for name, ts in times.items():
-            m, load = statistics.median(ts), max(LOAD[" ".join(settings[name])])
-            print(f"| {name} | {m:.2f} | {base / m:.2f}x | {load:.1f} |")
+            key = " ".join(settings[name])
+            m, load, steal = statistics.median(ts), max(LOAD[key]), max(STEAL[key])
+            print(f"| {name} | {m:.2f} | {base / m:.2f}x | {load:.1f} | {steal:.1f} | "
+                  f"{', '.join(f'{t:.2f}' for t in ts)} |")
         if args.machine:
             print(f"two CPU-bound processes at once: {machine_ceiling():.2f}x the throughput "
                   "of one (the ceiling of 2 workers on this machine)")

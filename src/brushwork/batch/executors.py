@@ -40,7 +40,7 @@ from typing import Any, Callable
 from ..errors import ParameterError
 
 __all__ = ["Executor", "LocalPool", "DaskExecutor", "make_executor", "worker_threads",
-           "usable_cores"]
+           "usable_cores", "start_fork_server"]
 
 
 def usable_cores() -> int:
@@ -61,10 +61,29 @@ def _thread_env(threads: int) -> dict[str, str]:
             "OPENBLAS_NUM_THREADS": str(threads)}
 
 
-# What a pool's processes import once, in the fork server they are forked from (numba alone
-# takes seconds to import): each worker starts with it loaded instead of importing it anew.
-_PRELOAD = ["brushwork.jit", "brushwork.registry", "brushwork.runner", "brushwork.video.driver",
-            "brushwork.batch.work"]
+# What a pool's processes import once, in the fork server they are forked from (numba, PyAV,
+# OpenCV and brushwork: 0.5-0.8 s): each worker starts with it loaded instead of loading it anew.
+_PRELOAD = ["brushwork.batch.preload"]
+
+
+def start_fork_server() -> bool:
+    """Start the local pool's fork server now, if this platform has one (False if not).
+
+    It loads :mod:`brushwork.batch.preload` (about a second) on a core of its own, and the
+    first worker waits for it; the command line calls this as soon as it sees ``--workers``
+    above 1, so the loading overlaps the command's own start-up instead of following it.
+    Calling it again does nothing.
+    """
+    import multiprocessing
+
+    if "forkserver" not in multiprocessing.get_all_start_methods():
+        return False
+    from multiprocessing import forkserver
+
+    context = multiprocessing.get_context("forkserver")
+    context.set_forkserver_preload(_PRELOAD)
+    forkserver.ensure_running()
+    return True
 
 
 def _init_worker(threads: int) -> None:
@@ -152,9 +171,8 @@ class LocalPool(Executor):
             # Forked from a fork server (one thread, numba imported, no kernel run: safe to
             # fork), not from this process, whose threads a fork would copy half-way; spawn
             # where there is no fork server (every worker then imports everything itself).
-            if "forkserver" in multiprocessing.get_all_start_methods():
+            if start_fork_server():
                 context = multiprocessing.get_context("forkserver")
-                context.set_forkserver_preload(_PRELOAD)
             else:
                 context = multiprocessing.get_context("spawn")
             self._threads = worker_threads(workers)

@@ -1,10 +1,14 @@
 """A batch run: every input of a folder rendered by an executor, what was done summed up.
 
-The tasks (:func:`image_task`, :func:`plan_task`, :func:`shot_task`, :func:`assemble_task`)
-are plain module functions of picklable arguments, so any executor can run them in any
-process: an image is one task (:func:`brushwork.runner.run_file`); a video is planned once
+The tasks (:func:`image_task`, :func:`pieces_task`, :func:`score_task`, :func:`plan_task`,
+:func:`shot_task`, :func:`assemble_task`) are plain module functions of picklable arguments,
+so any executor can run them in any process: an image is one task
+(:func:`brushwork.runner.run_file`); a video is planned once
 (:func:`brushwork.video.driver.plan`: its cuts, shots and segments, stored in its job folder
-beside the output), each shot or segment is a task (:func:`~brushwork.video.driver.render_shot`)
+beside the output) -- with several workers its cut pass is first split into pieces scored at
+once (:mod:`brushwork.video.cut_pass`: the same cuts; one worker reading every frame while
+the others waited was a batch's serial part) --, each shot or segment is a task
+(:func:`~brushwork.video.driver.render_shot`)
 and the assembly with its audio (:func:`~brushwork.video.driver.assemble`) is submitted when
 they are all done.  The driver's job folder makes every step resumable: a video's plan is
 made with ``resume=True``, so a killed batch run again continues its videos after their last
@@ -27,8 +31,8 @@ from ..request import RenderRequest
 from .executors import Executor, make_executor
 from .folder import BatchParams, Item, Records, make_output_folder, request_digest, scan
 
-__all__ = ["FileResult", "BatchResult", "run_batch", "image_task", "plan_task", "shot_task",
-           "assemble_task", "reason"]
+__all__ = ["FileResult", "BatchResult", "run_batch", "image_task", "pieces_task", "score_task",
+           "plan_task", "shot_task", "assemble_task", "reason"]
 
 
 @dataclass
@@ -107,13 +111,36 @@ def image_task(request: RenderRequest, input: str, output: str) -> tuple[None, f
     return None, time.perf_counter() - t0
 
 
-def plan_task(request: RenderRequest, input: str, output: str) -> tuple[Any, float]:
-    """A video's plan (its job folder next to the output, resumed if it holds this render)."""
+def pieces_task(request: RenderRequest, input: str, output: str,
+                pieces: int) -> tuple[list, float]:
+    """A video's cut pass in up to *pieces* pieces (``[]``: the plan makes its own pass, or
+    needs none, :func:`~brushwork.video.driver.cut_pieces`)."""
+    from ..video.driver import cut_pieces
+
+    t0 = time.perf_counter()
+    Path(output).parent.mkdir(parents=True, exist_ok=True)  # (a frame pattern's folder too)
+    return cut_pieces(request, input, output, pieces=pieces, resume=True), \
+        time.perf_counter() - t0
+
+
+def score_task(piece) -> tuple[Any, float]:
+    """One piece of a video's cut pass: its frames' change scores."""
+    from ..video.driver import score_cuts
+
+    t0 = time.perf_counter()
+    return score_cuts(piece), time.perf_counter() - t0
+
+
+def plan_task(request: RenderRequest, input: str, output: str,
+              cut_scores=None) -> tuple[Any, float]:
+    """A video's plan (its job folder next to the output, resumed if it holds this render),
+    from its cut pass's pieces when they were scored apart."""
     from ..video.driver import plan
 
     t0 = time.perf_counter()
     Path(output).parent.mkdir(parents=True, exist_ok=True)  # (a frame pattern's folder too)
-    return plan(request, input, output, resume=True), time.perf_counter() - t0
+    return plan(request, input, output, resume=True, cut_scores=cut_scores), \
+        time.perf_counter() - t0
 
 
 def shot_task(plan, shot: int) -> tuple[int, float]:
@@ -161,6 +188,8 @@ class _File:
         self.item, self.request, self.digest, self.fingerprint = item, request, digest, fingerprint
         self.busy = 0.0  # seconds its tasks took, wherever they ran
         self.plan = None
+        self.cut_scores: list = []  # the scored pieces of its cut pass, in order
+        self.pieces_left: set[int] = set()
         self.shots_left: set[int] = set()
         self.failed: str | None = None
         self.render: dict | None = None  # a video's render report, from its assembly
@@ -239,6 +268,9 @@ def _drive(pool: Executor, todo: list[_File], records: Records, results: dict, p
     for f in todo:
         if f.item.kind == "image":
             submit(f, "image", image_task, f.request, f.item.input, f.item.output)
+        elif pool.workers > 1:
+            submit(f, "pieces", pieces_task, f.request, f.item.input, f.item.output,
+                   pool.workers)
         else:
             submit(f, "plan", plan_task, f.request, f.item.input, f.item.output)
 
@@ -254,8 +286,9 @@ def _drive(pool: Executor, todo: list[_File], records: Records, results: dict, p
             return
         names: list[str] = []
         for f, what, shot in tasks.values():
-            label = f.item.name + (f" shot {shot + 1}/{len(f.plan.shots)}" if shot is not None
-                                   else "" if what == "image" else f" ({what})")
+            label = f.item.name + (f" shot {shot + 1}/{len(f.plan.shots)}" if what == "shot"
+                                   else "" if what == "image" else
+                                   " (plan)" if what in ("pieces", "score") else f" ({what})")
             if label not in names:
                 names.append(label)
         more = f" +{len(names) - 3}" if len(names) > 3 else ""
@@ -281,7 +314,20 @@ def _drive(pool: Executor, todo: list[_File], records: Records, results: dict, p
                 # Dask would compute it again if that worker died (a video's plan again, its
                 # job folder locked away from the shots rendering meanwhile)
                 del fut
-            if what == "plan":
+            if what == "pieces":
+                if not value:
+                    submit(f, "plan", plan_task, f.request, f.item.input, f.item.output)
+                f.cut_scores = [None] * len(value)
+                f.pieces_left = set(range(len(value)))
+                for i, piece in enumerate(value):
+                    submit(f, "score", score_task, piece, shot=i)
+            elif what == "score":
+                f.cut_scores[shot] = value
+                f.pieces_left.discard(shot)
+                if not f.pieces_left:
+                    submit(f, "plan", plan_task, f.request, f.item.input, f.item.output,
+                           f.cut_scores)
+            elif what == "plan":
                 f.plan = value
                 f.shots_left = set(range(len(value.shots)))
                 for i in longest_first(value.shots):

@@ -43,6 +43,10 @@ def batch_command(ctx: click.Context, spec: str | None, rest: tuple[str, ...]) -
     if spec in ("-h", "--help"):
         click.echo(ctx.get_help())
         ctx.exit(0)
+    if _local_pool_wanted(rest):
+        from ..batch.executors import start_fork_server
+
+        start_fork_server()  # its workers load while the technique's options are built
     from .. import registry
 
     tech, preset = registry.resolve(spec)
@@ -51,6 +55,21 @@ def batch_command(ctx: click.Context, spec: str | None, rest: tuple[str, ...]) -
                         standalone_mode=False, obj=ctx.obj)
     if code:
         ctx.exit(code)
+
+
+def _local_pool_wanted(args) -> bool:
+    """Whether the arguments ask for a local pool (``--workers`` above 1, no
+    ``--scheduler``), read before they are parsed (a guess only: the pool starts anyway)."""
+    args = list(args)
+    workers = 1
+    for i, arg in enumerate(args):
+        if arg == "--scheduler" or arg.startswith("--scheduler="):
+            return False
+        value = (arg.split("=", 1)[1] if arg.startswith("--workers=") else
+                 args[i + 1] if arg == "--workers" and i + 1 < len(args) else None)
+        if value is not None and value.isdigit():
+            workers = int(value)
+    return workers > 1
 
 
 def _technique_batch(tech, preset: str | None) -> click.Command:

@@ -3,9 +3,11 @@
 It runs in three public steps, which the command line, the batch runner, a cluster executor
 and the studio share::
 
-    plan(request, input, output)     probe the input, find every scene cut (one cheap pass),
-                                     cut the range into shots and the shots into chunks; the
-                                     plan is stored in the job folder (:mod:`.jobs`)
+    plan(request, input, output)     probe the input, find every scene cut (one cheap pass,
+                                     or its pieces made at once elsewhere: cut_pieces,
+                                     score_cuts, :mod:`.cut_pass`), cut the range into shots
+                                     and the shots into chunks; the plan is stored in the job
+                                     folder (:mod:`.jobs`)
     render_shot(plan, shot)          one shot's frames: motion on the original frames ->
                                      stylizer.reset / step -> chunk files (atomic, each with
                                      the state after it); any shot, in any order, in any
@@ -140,10 +142,12 @@ from ..params import Params
 from ..request import DriverParams, RenderRequest
 from .render_loop import (MEMORY_BUDGET, FrameCounter, buffer_depths, is_whole_shot, make_seams,
                           render_shots)
+from . import cut_pass
 from .temporal import Stylizer
 
 __all__ = ["MEMORY_BUDGET", "buffer_depths", "DriverParams", "Plan", "ShotPlan", "Seam",
-           "RenderResult", "plan", "render_shot", "assemble", "render", "render_video"]
+           "RenderResult", "plan", "cut_pieces", "score_cuts", "render_shot", "assemble", "render",
+           "render_video"]
 
 
 log = logging.getLogger("brushwork")
@@ -364,7 +368,7 @@ def _output_kind(output, source) -> str:
 
 
 def plan(request: RenderRequest, input, output, *, job_dir=None, resume: bool = False,
-         progress=None) -> Plan:
+         progress=None, cut_scores=None) -> Plan:
     """Probe the input, find every scene cut, and store the plan in the job folder.
 
     Parameters
@@ -384,6 +388,10 @@ def plan(request: RenderRequest, input, output, *, job_dir=None, resume: bool = 
         Keep the folder's finished chunks if it holds the same render; else start over.
     progress : callable, optional
         ``progress(done, total, label)`` during the cut pass.
+    cut_scores : sequence of PieceScores, optional
+        The cut pass already made in pieces (:func:`cut_pieces`, :func:`score_cuts`, in
+        order): the plan decides on their scores instead of reading the frames itself (the
+        same cuts).  Pieces that do not make the range are ignored (the plan then reads it).
 
     Returns
     -------
@@ -404,25 +412,25 @@ def plan(request: RenderRequest, input, output, *, job_dir=None, resume: bool = 
     ctx = reporting(progress) if progress is not None else nullcontext()
     with ctx:
         result, job = _plan(request, input, output, job_dir, resume, None,
-                            dict.fromkeys(_STAGES, 0.0))
+                            dict.fromkeys(_STAGES, 0.0), cut_scores)
     job.close()
     return result
 
 
-def _plan(request, input, output, job_dir, resume, custom, timings):
-    """:func:`plan`, keeping the job folder locked exclusively: ``(Plan, Job)``."""
+def _open_render(request, input, output, job_dir, custom):
+    """What a plan starts from: ``(req, reader, identity, folder, out_kind, audio)``, the
+    reader open on the range (the caller closes it)."""
     import av
 
     from .. import __version__
     from ..io.video import open_reader
-    from .jobs import Job, default_job_dir, input_fingerprint
+    from .jobs import default_job_dir, input_fingerprint
 
     if not isinstance(request, RenderRequest):
         raise ParameterError(f"request must be a RenderRequest, got {type(request).__name__}")
     req = request.for_video()
     v = req.video
     out_kind = _output_kind(output, input)
-    out_path = Path(os.fsdecode(output))
     identity = req.identity()
     if custom is not None:
         identity["video"]["temporal"] = f"custom:{type(custom).__qualname__}"
@@ -434,17 +442,30 @@ def _plan(request, input, output, job_dir, resume, custom, timings):
         identity.update({"input": input_fingerprint(reader), "range": [reader.start, reader.stop],
                          "fps": str(reader.fps), "output": out_kind, "brushwork": __version__,
                          "pyav": av.__version__})
-        folder = Path(os.fsdecode(job_dir)) if job_dir is not None else default_job_dir(out_path)
+    except BaseException:
+        reader.close()
+        raise
+    folder = (Path(os.fsdecode(job_dir)) if job_dir is not None
+              else default_job_dir(Path(os.fsdecode(output))))
+    return req, reader, identity, folder, out_kind, audio
+
+
+def _plan(request, input, output, job_dir, resume, custom, timings, cut_scores=None):
+    """:func:`plan`, keeping the job folder locked exclusively: ``(Plan, Job)``."""
+    from .jobs import Job
+
+    req, reader, identity, folder, out_kind, audio = _open_render(request, input, output,
+                                                                  job_dir, custom)
+    v = req.video
+    try:
         job = Job.open(folder, identity, resume=resume, video=out_kind == "video")
         if out_kind == "video":
-            _sweep_temporaries(out_path)
+            _sweep_temporaries(Path(os.fsdecode(output)))
         try:
             if job.plan is None:
                 tick = time.perf_counter()
-                if v.start and v.driver.seek_warmup:
-                    cuts, frames, lead = _find_cuts_before(input, reader, v)
-                else:
-                    (cuts, frames), lead = _find_cuts(reader, v.cuts), 0
+                found, frames, offset, look = _cut_pass(input, reader, v, cut_scores)
+                cuts, frames, lead = cut_pass.range_cuts(found, frames, offset, look)
                 timings["cuts"] += time.perf_counter() - tick
                 job.set_plan({"frames": frames, "cuts": cuts, "lead": lead})
             frames, cuts = int(job.plan["frames"]), tuple(int(c) for c in job.plan["cuts"])
@@ -463,6 +484,58 @@ def _plan(request, input, output, job_dir, resume, custom, timings):
     return result, job
 
 
+def _cut_pass(input, reader, v, cut_scores) -> tuple[list[int], int, int, int]:
+    """The pass's cuts and frame count, its offset before the range and the warm-up to look
+    in (:mod:`.cut_pass`): from the pieces' *cut_scores* when they make the pass, else
+    one pass here (over *reader* itself when the pass reads the range alone)."""
+    from ..io.video import open_reader
+
+    scan_from, look = cut_pass.scan_start(reader, v)
+    joined = cut_pass.join(cut_scores, scan_from, reader.stop) if cut_scores else None
+    if cut_scores and joined is None:
+        log.info("the cut pass's pieces do not make the range: scanning it again")
+    if joined is None:
+        if scan_from == reader.start:
+            joined = cut_pass.scan(reader)
+        else:
+            scan = open_reader(input, start=scan_from, stop=v.stop, fps=v.fps)
+            try:
+                joined = cut_pass.scan(scan)
+            finally:
+                scan.close()
+    scores, frames = joined
+    return cut_pass.find_cuts(scores, v.cuts), frames, reader.start - scan_from, look
+
+
+def cut_pieces(request: RenderRequest, input, output, *, pieces: int, job_dir=None,
+               resume: bool = False) -> list[cut_pass.CutPiece]:
+    """The plan's cut pass in up to *pieces* pieces, to score anywhere at once
+    (:func:`score_cuts`) and give to :func:`plan` as ``cut_scores``; ``[]`` when the pass
+    is not worth splitting (too few frames, an unknown count) or not needed (*resume* and
+    the job folder holds this render's plan already): :func:`plan` then needs none.
+    """
+    from .jobs import Job
+
+    if pieces < 2:
+        return []
+    req, reader, identity, folder, _, _ = _open_render(request, input, output, job_dir, None)
+    try:
+        v = req.video
+        if resume and Job.stored_plan(folder, identity) is not None:
+            return []
+        scan_from, _ = cut_pass.scan_start(reader, v)
+        count = (None if reader.frame_count is None
+                 else reader.frame_count + reader.start - scan_from)
+        return cut_pass.split(input, scan_from, reader.stop, count, pieces, fps=v.fps)
+    finally:
+        reader.close()
+
+
+def score_cuts(piece: cut_pass.CutPiece) -> cut_pass.PieceScores:
+    """One piece of the plan's cut pass (:func:`cut_pieces`): its frames' change scores."""
+    return cut_pass.score_piece(piece)
+
+
 def _sweep_temporaries(out_path: Path) -> None:
     """Remove what a killed assembly of this output left: its hidden temporary files
     (:func:`brushwork.io.atomic.temporary_path` names) beside the output."""
@@ -477,40 +550,6 @@ def _sweep_temporaries(out_path: Path) -> None:
                 log.info("removed %s, left by an earlier render that was killed", p)
     except OSError as exc:  # a folder we cannot list: writing the output will say so
         log.debug("could not look for old temporaries beside %s: %s", out_path, exc)
-
-
-def _find_cuts(reader, params) -> tuple[list[int], int]:
-    """The plan's pass over the frames: the cuts the causal detector finds, and the count."""
-    from ..progress import report
-    from .shots import SceneCutDetector
-
-    detector, n, total = SceneCutDetector(params), 0, reader.frame_count or 0
-    for frame in reader:
-        detector.update(frame)
-        n += 1
-        report(n, total, "finding cuts")
-    return list(detector.cuts), n
-
-
-def _find_cuts_before(input, reader, v) -> tuple[list[int], int, int]:
-    """The cut pass of a render from ``start`` with ``seek_warmup``: over the range and the
-    warm-up before it (plus the detector's own history: its window and shortest shot), so a
-    cut among the warm-up frames is found.  Returns the range's cuts and frame count and the
-    warm-up: back to the latest cut at or before ``start``, at most ``seek_warmup``."""
-    from ..io.video import open_reader
-
-    look = min(v.driver.seek_warmup, reader.start)
-    scan_from = max(0, reader.start - look - v.cuts.window - v.cuts.min_shot_length)
-    scan = open_reader(input, start=scan_from, stop=v.stop, fps=v.fps)
-    try:
-        found, n = _find_cuts(scan, v.cuts)
-    finally:
-        scan.close()
-    offset, lead = reader.start - scan_from, look
-    for c in found:
-        if offset - look <= c <= offset:
-            lead = offset - c
-    return [c - offset for c in found if c > offset], n - offset, lead
 
 
 def _shots(cuts, frames: int, chunk_frames: int, max_shot_frames: int | None = None,

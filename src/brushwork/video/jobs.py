@@ -243,6 +243,20 @@ class Job:
         job.plan = old["plan"]
         return job
 
+    @classmethod
+    def stored_plan(cls, folder, identity: dict) -> dict | None:
+        """The plan a job folder holds for this *identity*, read without taking the folder
+        (None: no such folder, another render's, or not planned yet).  Its manifest is only
+        ever replaced whole, so a read never sees half of one."""
+        job = cls(folder, identity)
+        try:
+            old = job._read_manifest()
+        except OSError:
+            return None
+        if not old or old.get("identity") != job.identity:
+            return None
+        return old.get("plan")
+
     def _open_folder(self, create: bool) -> None:
         f = self.folder
         try:

@@ -37,7 +37,7 @@ from ..params import Params, param
 from .shot import Shot
 
 __all__ = ["SceneCutParams", "SceneCutDetector", "detect_cuts", "shot_ranges", "change_score",
-           "Shot", "split_shots"]
+           "change_scores", "Shot", "split_shots"]
 
 _WIDTH = 64
 _BINS, _AB = (8, 6, 6), 64.0
@@ -111,11 +111,19 @@ class SceneCutDetector:
     def update(self, frame) -> bool:
         """Take the next frame; return True if it starts a new shot (never for the first)."""
         sig = _signature(frame)
-        t, self._count = self._count, self._count + 1
         prev, self._prev = self._prev, sig
         if prev is None:
+            self._count += 1
             return False
-        score = change_score(prev, sig)
+        return self.push(change_score(prev, sig))
+
+    def push(self, score: float) -> bool:
+        """Take the next frame by its change score against the frame before it (as
+        :func:`change_scores` gives them); return True if it starts a new shot.  Pushing the
+        scores of a video's frames 1, 2, ... into a new detector finds the cuts that updating
+        it with frames 0, 1, 2, ... finds (frame 0 needs no score)."""
+        self._count = max(self._count, 1)  # frame 0, which has no score
+        t, self._count = self._count, self._count + 1
         p = self.params
         history = self.scores[max(self._shot_start, t - 1 - p.window):]  # the shot's, but its cut
         self.scores.append(score)
@@ -126,6 +134,21 @@ class SceneCutDetector:
             self._shot_start = t
             return True
         return False
+
+
+def change_scores(frames: Iterable) -> list[float]:
+    """The change score of every frame but the first against the one before it
+    (:func:`change_score`), computed once per frame: what :class:`SceneCutDetector` decides
+    on, for :meth:`SceneCutDetector.push`.  The scores of a long video can be computed in
+    pieces anywhere (each piece starting one frame early) and put together in order."""
+    scores: list[float] = []
+    prev = None
+    for frame in frames:
+        sig = _signature(frame)
+        if prev is not None:
+            scores.append(change_score(prev, sig))
+        prev = sig
+    return scores
 
 
 def detect_cuts(frames: Iterable, params: SceneCutParams | dict | None = None, /,
