@@ -257,12 +257,12 @@ def run_batch(request: RenderRequest, in_dir, out_dir, params: BatchParams | Non
 
 def _drive(pool: Executor, todo: list[_File], records: Records, results: dict, progress) -> None:
     """Submit what is ready, collect what finished, until every file is done or failed."""
-    tasks: dict[Any, tuple[_File, str, int | None]] = {}
+    tasks: dict[Any, tuple[_File, str, int | None]] = {}  # (file, kind, shot or piece)
     units = {"done": 0, "total": 0}
 
-    def submit(f: _File, what: str, fn, *args, shot: int | None = None) -> None:
+    def submit(f: _File, what: str, fn, *args, index: int | None = None) -> None:
         key = f"{what}-{units['total']}"  # one number per task of the batch: keys never repeat
-        tasks[pool.submit(fn, *args, key=key)] = (f, what, shot)
+        tasks[pool.submit(fn, *args, key=key)] = (f, what, index)
         units["total"] += 1
 
     for f in todo:
@@ -285,8 +285,8 @@ def _drive(pool: Executor, todo: list[_File], records: Records, results: dict, p
         if progress is None:
             return
         names: list[str] = []
-        for f, what, shot in tasks.values():
-            label = f.item.name + (f" shot {shot + 1}/{len(f.plan.shots)}" if what == "shot"
+        for f, what, index in tasks.values():
+            label = f.item.name + (f" shot {index + 1}/{len(f.plan.shots)}" if what == "shot"
                                    else "" if what == "image" else
                                    " (plan)" if what in ("pieces", "score") else f" ({what})")
             if label not in names:
@@ -298,7 +298,7 @@ def _drive(pool: Executor, todo: list[_File], records: Records, results: dict, p
     tell()
     while tasks:
         for fut in pool.wait(list(tasks)):
-            f, what, shot = tasks.pop(fut)
+            f, what, index = tasks.pop(fut)
             units["done"] += 1
             if f.failed is not None:
                 continue  # the file failed already: the rest of its work is dropped
@@ -320,10 +320,10 @@ def _drive(pool: Executor, todo: list[_File], records: Records, results: dict, p
                 f.cut_scores = [None] * len(value)
                 f.pieces_left = set(range(len(value)))
                 for i, piece in enumerate(value):
-                    submit(f, "score", score_task, piece, shot=i)
+                    submit(f, "score", score_task, piece, index=i)
             elif what == "score":
-                f.cut_scores[shot] = value
-                f.pieces_left.discard(shot)
+                f.cut_scores[index] = value
+                f.pieces_left.discard(index)
                 if not f.pieces_left:
                     submit(f, "plan", plan_task, f.request, f.item.input, f.item.output,
                            f.cut_scores)
@@ -331,9 +331,9 @@ def _drive(pool: Executor, todo: list[_File], records: Records, results: dict, p
                 f.plan = value
                 f.shots_left = set(range(len(value.shots)))
                 for i in longest_first(value.shots):
-                    submit(f, "shot", shot_task, value, i, shot=i)
+                    submit(f, "shot", shot_task, value, i, index=i)
             elif what == "shot":
-                f.shots_left.discard(shot)
+                f.shots_left.discard(index)
                 if not f.shots_left:
                     submit(f, "assemble", assemble_task, f.plan)
             else:  # an image, or a video's assembly: the output is complete
