@@ -68,9 +68,9 @@ def scan_start(reader, video) -> tuple[int, int]:
     return max(0, reader.start - look - video.cuts.window - video.cuts.min_shot_length), look
 
 
-def scan(reader) -> tuple[list[float], int]:
+def scan(reader, *, progress: bool = True) -> tuple[list[float], int]:
     """One pass over *reader*'s frames: their change scores and how many frames there were
-    (progress reported as "finding cuts")."""
+    (with *progress*, reported as "finding cuts")."""
     from ..progress import report
     from .shots import change_scores
 
@@ -80,7 +80,8 @@ def scan(reader) -> tuple[list[float], int]:
     def frames():
         for frame in reader:
             counted["n"] += 1
-            report(counted["n"], total, "finding cuts")
+            if progress:
+                report(counted["n"], total, "finding cuts")
             yield frame
 
     scores = change_scores(frames())
@@ -107,23 +108,14 @@ def split(input, scan_from: int, stop: int | None, estimate: int | None, pieces:
 def score_piece(piece: CutPiece) -> PieceScores:
     """Decode one piece (from the frame before it, but for the first) and score its frames."""
     from ..io.video import open_reader
-    from .shots import change_scores
 
     begin = piece.start if piece.first else piece.start - 1
     reader = open_reader(piece.input, start=begin, stop=piece.stop, fps=piece.fps)
     try:
-        counted = {"n": 0}
-
-        def frames():
-            for frame in reader:
-                counted["n"] += 1
-                yield frame
-
-        scores = change_scores(frames())
+        scores, read = scan(reader, progress=False)
     finally:
         reader.close()
-    read = counted["n"] if piece.first else max(counted["n"] - 1, 0)
-    return PieceScores(piece, read, tuple(scores))
+    return PieceScores(piece, read if piece.first else max(read - 1, 0), tuple(scores))
 
 
 def join(results: Sequence[PieceScores], scan_from: int,
