@@ -9,7 +9,9 @@ each) at *size*.  Each run is the whole command in a fresh process, as a user ty
 every shot, assembly with audio) -- alternating 1 and 2 workers so both see the same load;
 medians and the speed-up 1-worker time / 2-worker time (the goal: at least 1.7 on 2 cores),
 with the highest 1-minute load average seen after a run (above the core count, other work
-had the cores and the ratio says little).
+had the cores and the ratio says little) and the most CPU seconds the hypervisor took from
+this machine during a run (``steal``: a virtual machine's neighbours; a run that lost many
+took longer for it), and every run's time.
 With ``--dask``, ``--scheduler local:2`` as well (a LocalCluster started by the command).
 
 The numba/OpenCV threads of each process are its share of the cores the benchmark may use
