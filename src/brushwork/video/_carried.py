@@ -56,6 +56,7 @@ __all__ = ["CarriedPopulation"]
 _SIGMA = 2.0  # px: the low-pass under the fidelity tests (a brush's footprint, not its bristles)
 _PRUNE_GROWTH = 1.5   # covered strokes are dropped whenever the set has grown by this factor
 _KEEP_DEPTH = 2       # ... covered this many times over (as paint-over's keep_depth)
+_VISIBLE_SHARE = 0.5  # occlusion grace: occluded below this share of visible control points
 
 
 class CarriedPopulation:
@@ -63,10 +64,13 @@ class CarriedPopulation:
     strokes carried by the flow, recoloured, thinned out and renewed from fresh paintings."""
 
     def __init__(self, technique, params, options: StrokeMotionParams, fade_frames: int = 0,
-                 color_smoothing: float = 0.0):
+                 color_smoothing: float = 0.0, occlusion_frames: int = 0,
+                 line_births: bool = False):
         self.technique, self.params, self.options = technique, params, options
         self.fade_frames = int(fade_frames)
         self.color_smoothing = float(color_smoothing)
+        self.occlusion_frames = int(occlusion_frames)
+        self.line_births = bool(line_births)
         self.base = None
         self.shape = None
 
@@ -128,7 +132,7 @@ class CarriedPopulation:
         self.cols = {"offset": s.color - self._samples(frame, xy, group), "group": group,
                      "age": np.full(n, max(self.fade_frames, 1), np.int64),
                      "fade": np.full(n, -1, np.int64), "err0": self._errors(frame, s, group),
-                     "extent0": self._extent(s)}
+                     "extent0": self._extent(s), "occluded": np.zeros(n, np.int64)}
         self.next_id = int(s.id.max(initial=-1)) + 1
         self._recolor(frame, xy)
         self.pruned = 0
@@ -218,12 +222,32 @@ class CarriedPopulation:
 
         self._blurs = {}
         s, xy, vis = carry_strokes(self.base, motion)
+        if self.occlusion_frames > 0 and len(s):
+            # occluded where most of the stroke is, not only its anchor (paint-over's rule)
+            moved, seen = motion.move_points(self.base.points)
+            h, w = self.shape  # a point leaving the frame is unseen, not occluded
+            seen = (seen | (moved[:, 0] < 0) | (moved[:, 0] > w - 1) | (moved[:, 1] < 0) |
+                    (moved[:, 1] > h - 1)).astype(np.float64)
+            counts = np.diff(self.base.offsets)
+            vis = np.add.reduceat(seen, self.base.offsets[:-1]) / counts >= _VISIBLE_SHARE
         h, w = self.shape
         inside = (xy[:, 0] >= 0) & (xy[:, 0] <= w - 1) & (xy[:, 1] >= 0) & (xy[:, 1] <= h - 1)
         cols = self.cols
+        # occluded: the anchor's content fails the flow's forward-backward check (a real
+        # occluder, or -- far more often on fast motion -- the flow failing there); with
+        # occlusion_frames such a stroke is carried and drawn on, with the colour it had,
+        # and retired only after that many occluded frames in a row (or by the fidelity
+        # tests, when it does not depict the frame: carried onto an occluder, torn)
+        occluded = ~vis & inside
+        cols["occluded"] = np.where(occluded, cols["occluded"] + 1, 0)
+        before = self.base.color
         self.base = s
         self._recolor(frame, xy, smooth=True)  # the colour follows the frame under the stroke
-        dying = ~vis | ~inside | self._retired(frame)  # occluded, or no longer depicting it
+        if self.occlusion_frames > 0 and occluded.any():
+            self.base = self.base.replace(color=np.where(occluded[:, None], before,
+                                                         self.base.color))
+        gone = occluded & (cols["occluded"] > self.occlusion_frames)
+        dying = gone | ~inside | self._retired(frame)  # occluded, or no longer depicting it
         for row, g in enumerate(self.layers["group"].tolist()):
             sel = np.flatnonzero((cols["group"] == g) & (cols["fade"] < 0) & ~dying)
             d = self.options.min_distance * self.layers["spacing"][row]
@@ -333,6 +357,8 @@ class CarriedPopulation:
             return
         fxy = anchors(fresh)
         cand = anchored_near(fresh, need)
+        if self.line_births and self.ink:  # a line, not only its middle, on what needs it
+            cand |= share_on(fresh, need) > 0.25
         fgroup = self._groups(fresh.radius)
         order = np.zeros(len(fresh))
         for g in np.unique(fgroup[cand]).tolist():
@@ -356,7 +382,7 @@ class CarriedPopulation:
         new = {"offset": born.color - self._samples(frame, fxy[idx], fgroup[idx]),
                "group": fgroup[idx], "age": np.zeros(m, np.int64),
                "fade": np.full(m, -1, np.int64), "err0": self._errors(frame, born, fgroup[idx]),
-               "extent0": self._extent(born)}
+               "extent0": self._extent(born), "occluded": np.zeros(m, np.int64)}
         self.cols = join_columns(self.cols, new)
 
     def current(self) -> StrokeSet:

@@ -38,6 +38,7 @@ from typing import Any
 
 import numpy as np
 
+from ..params import param
 from ..references import cite
 from ..strokes.curves import CURVES
 from ..strokes.litwinowicz import (LitwinowiczParams, grow_strokes, seed_grid,
@@ -56,6 +57,13 @@ _LAYER_KEYS = 1.0e7  # painting-order keys of layer l lie in [l * 1e7, l * 1e7 +
 
 class LitwinowiczVideoParams(StrokeMotionParams):
     """Parameters of Litwinowicz's stroke video bookkeeping."""
+
+    occlusion_frames: int = param(
+        3, "Painters carried generically (all but litwinowicz's own): a stroke whose centre "
+        "the flow marks occluded (forward-backward check) is carried and drawn on with the "
+        "colour it had for up to this many frames in a row before it is retired (0: at "
+        "once); one that does not depict the frame meanwhile is retired by the fidelity "
+        "tests.", ge=0, le=100, unit="frames")
 
 
 class GrownPopulation:
@@ -241,4 +249,6 @@ class LitwinowiczVideo(StrokeVideo):
     def _population(self):
         if isinstance(self.params, LitwinowiczParams):
             return GrownPopulation(self.params, self.options)
-        return CarriedPopulation(self.technique, self.params, self.options)
+        return CarriedPopulation(self.technique, self.params, self.options,
+                                 occlusion_frames=self.options.occlusion_frames,
+                                 line_births=True)
