@@ -7,6 +7,17 @@ carried by the flow and its colour resampled from the frame; strokes that became
 the frame or crowd their layer die; new strokes come from fresh paintings of the frame where
 content appeared or a hole opened (see :mod:`._stroke_video`).
 
+Occlusion
+    By default (``hays-essa``, which fades such strokes out instead) a stroke dies when its
+    anchor's content fails the flow's forward-backward check.  With ``occlusion_frames``
+    (the ``litwinowicz`` method) a stroke is occluded when fewer than half of its control
+    points stay visible (paint-over's rule; points leaving the frame are not occluded), is
+    carried and drawn on meanwhile with the colour it had (its anchor shows something else),
+    and dies after more than ``occlusion_frames`` occluded frames in a row: the check fails
+    on fast motion far more often than content is really hidden.  With ``line_births`` the
+    lines of ink painters are born where a quarter of their control points lie on what needs
+    paint, as well as where their anchor does (see :meth:`CarriedPopulation._births`).
+
 Fidelity
     Carrying keeps a stroke's place and shape, which is right only while the content under it
     is what the stroke was painted for.  Each frame, every carried stroke's colour (resampled
@@ -350,7 +361,10 @@ class CarriedPopulation:
 
     def _births(self, frame, rng, fresh, need, xy, alive) -> None:
         """Strokes of the *fresh* painting anchored in (within their radius of) *need* and
-        with no living stroke of their layer nearby join the painting."""
+        with no living stroke of their layer nearby join the painting; with ``line_births``,
+        ink lines also where a quarter of their control points lie on *need* (a line about a
+        pixel wide: its anchor alone on the place is a point test, and the lines killed
+        there, by the same quarter, left a repainted place too light)."""
         from scipy.spatial import cKDTree
 
         if fresh is None or not len(fresh):

@@ -19,16 +19,30 @@ paper's bookkeeping, on every frame of a shot:
 The first frame of a shot is seeded as the painter seeds a picture (a jittered grid in random
 order), followed by the same death and birth, so that a still shot stays still.
 
-Other stroke techniques are carried generically (:class:`~._stroke_video.CarriedPopulation`):
+Other stroke techniques are carried generically (:class:`~._carried.CarriedPopulation`):
 their own strokes, painted on the shot's first frame, move control point by control point,
-and new ones come from a fresh painting of the frame where content appears.
+and new ones come from a fresh painting of the frame where content appears.  A stroke whose
+content the flow marks occluded at more than half of its control points is not retired at
+once: it is carried and drawn on, with the colour it had, for up to ``occlusion_frames``
+frames in a row, and retired if it is still occluded after that (or earlier by the fidelity
+tests, when it no longer depicts the frame).  The paper's bookkeeping kills strokes only
+where they crowd; the occlusion mask of the flow's forward-backward check is noisy: on the
+benchmark's occlusion clip (bikes behind a sliding photo, 192 x 144) it marks 30-45 % of
+the frame while the camera pans, before the occluder has even entered, and strokes retired
+there at once, a Hertzmann stroke up to 16 radii long, popped out and back in (warping
+error 0.38 of per-frame painting's, bar 1/3; 0.29 now).  Hatching lines (ink painters) are
+born where a quarter of their control points lie on what needs paint, not only where their
+middle does: a line is thin, so the anchor test alone left the hatching of a repainted
+place too light, and lines churned (warping error 0.45 of per-frame's, now 0.31; stale share
+after the occlusion 0.19, now 0.17, per-frame 0.12, bar 0.18).
 
 Notes
 -----
-Deviations: the painter fills the gaps a jittered grid leaves with dabs painted first; on
-video those dabs, placed by a raster scan of the holes, would jump from frame to frame, so the
-strokes are painted instead over the frame blurred by the spacing (``underpaint``; the paper's
-2-pixel grid needs neither).  Delaunay triangulation by OpenCV (see :mod:`._stroke_video`).
+Deviations: the paper has no occlusion test (a stroke occluded beyond ``occlusion_frames``
+is retired, and the generic painters' line births: ours, see above); the painter fills the
+gaps a jittered grid leaves with dabs painted first; on video those dabs, placed by a raster
+scan of the holes, would jump from frame to frame, so the strokes are painted instead over
+the frame blurred by the spacing (``underpaint``; the paper's 2-pixel grid needs neither).  Delaunay triangulation by OpenCV (see :mod:`._stroke_video`).
 The paper's frame-to-frame colour is sampled anew, as here.
 """
 
