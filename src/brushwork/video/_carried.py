@@ -68,6 +68,7 @@ _SIGMA = 2.0  # px: the low-pass under the fidelity tests (a brush's footprint, 
 _PRUNE_GROWTH = 1.5   # covered strokes are dropped whenever the set has grown by this factor
 _KEEP_DEPTH = 2       # ... covered this many times over (as paint-over's keep_depth)
 _VISIBLE_SHARE = 0.5  # occlusion grace: occluded below this share of visible control points
+_LINE_SHARE = 0.25    # line births: a fresh line on need at more than this share of its points
 
 
 class CarriedPopulation:
@@ -372,7 +373,7 @@ class CarriedPopulation:
         fxy = anchors(fresh)
         cand = anchored_near(fresh, need)
         if self.line_births and self.ink:  # a line, not only its middle, on what needs it
-            cand |= share_on(fresh, need) > 0.25
+            cand |= share_on(fresh, need) > _LINE_SHARE
         fgroup = self._groups(fresh.radius)
         order = np.zeros(len(fresh))
         for g in np.unique(fgroup[cand]).tolist():
