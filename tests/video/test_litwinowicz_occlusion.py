@@ -76,36 +76,33 @@ def test_pen_and_ink_lines_survive_a_brief_flow_failure():
 
 def occlusion_clip():
     """The still photo with a 40 x 40 crop of another photo (coffee) sliding across it in
-    front from the left, 12 px a frame, gone from frame GONE."""
+    front from the left, 12 px a frame, gone from frame GONE; the frames and their motions."""
     occ = np.ascontiguousarray(skimage.data.coffee()[100:140, 200:240], np.float32) / 255
-    frames = []
-    for t in range(N):
-        f = photo()
-        x = -40 + 12 * t
-        a, b = max(x, 0), min(x + 40, W)
-        if a < b:
-            f[28:68, a:b] = occ[:, a - x:b - x]
-        frames.append(f)
-    assert np.array_equal(frames[GONE], photo())
-    return frames
+    rows, cols = np.mgrid[0:H, 0:W]
+    frames = [photo() for _ in range(N)]
+    for t, f in enumerate(frames):
+        left = 12 * t - 40
+        on = (rows >= 28) & (rows < 68) & (cols >= left) & (cols < left + 40)
+        f[on] = occ[rows[on] - 28, cols[on] - left]
+    assert np.array_equal(frames[GONE], photo()) and not np.array_equal(frames[GONE - 1], photo())
+    return frames, [None] + [estimate_motion(a, b) for a, b in zip(frames, frames[1:])]
+
+
+def painted(technique, method, frames, motions):
+    st = tm.make_stylizer(technique, temporal=method, seed=2)
+    return [st.reset(frames[0])] + [st.step(f, m) for f, m in zip(frames[1:], motions[1:])]
 
 
 @pytest.fixture(scope="module")
 def clip():
-    frames = occlusion_clip()
-    return frames, [None] + [estimate_motion(a, b) for a, b in zip(frames, frames[1:])]
-
-
-def run(stylizer, frames, motions):
-    out = [stylizer.reset(frames[0])]
-    return out + [stylizer.step(f, m) for f, m in zip(frames[1:], motions[1:])]
+    return occlusion_clip()
 
 
 @pytest.mark.parametrize("technique", ["hertzmann", "pen-and-ink"])
 def test_after_the_occluder_has_passed_the_painting_shows_the_frame(clip, technique):
     frames, motions = clip
-    per = run(tm.make_stylizer(technique, temporal="per-frame", seed=2), frames, motions)
-    ours = run(tm.make_stylizer(technique, temporal="litwinowicz", seed=2), frames, motions)
+    per = painted(technique, "per-frame", frames, motions)
+    ours = painted(technique, "litwinowicz", frames, motions)
 
     def stale(out):
         return float(np.mean([stale_mask(o, s).mean()
