@@ -16,7 +16,8 @@ Occlusion
     and dies after more than ``occlusion_frames`` occluded frames in a row: the check fails
     on fast motion far more often than content is really hidden.  With ``line_births`` the
     lines of ink painters are born where a quarter of their control points lie on what needs
-    paint, as well as where their anchor does (see :meth:`CarriedPopulation._births`).
+    paint, as well as where their anchor does (see :meth:`CarriedPopulation._births`), and
+    appeared content is opened for them as for the other painters (:func:`_appeared`).
 
 Fidelity
     Carrying keeps a stroke's place and shape, which is right only while the content under it
@@ -287,7 +288,7 @@ class CarriedPopulation:
         # the fresh painting is made only around what needs it, most needed first, and no
         # more than the budget's share of the frame (painting costs its area; a pan needs a
         # strip at a border)
-        appeared = ~valid if self.ink else _appeared(valid)
+        appeared = ~valid if (self.ink and not self.line_births) else _appeared(valid)
         fresh, err_fresh, painted = self._fresh(frame, seed, appeared | holes | worse | pending,
                                                 appeared | holes | pending)
         replace = worse & (err_now - err_fresh > margin)
@@ -435,10 +436,14 @@ def _appeared(valid: np.ndarray) -> np.ndarray:
     paint reaches over them; once they are bare, they are holes and painted as such), and
     painted for their own sake they cost a box each, grown by twice the largest brush (a
     third to all of the frame painted every frame for 2-5 % of invalid pixels, Big Buck
-    Bunny at 640 x 272).  Not for ink painters: their fresh hatching covers the frame
-    whenever anything needs it, and the specks' births keep the carried hatching's tone (the
-    occlusion clip's stale share under hays-essa 0.16 with them, 0.18 without; per-frame
-    0.12)."""
+    Bunny at 640 x 272).  Not for ink painters without ``line_births`` (hays-essa): their
+    fresh hatching covers the frame whenever anything needs it, and the specks' births keep
+    the carried hatching's tone (the occlusion clip's stale share under hays-essa 0.16 with
+    them, 0.18 without; per-frame 0.12).  With ``line_births`` (litwinowicz), whose lines
+    join where a quarter of them lies on what needs paint, the specks of a pan whose flow
+    fails (30-45 % of the occlusion clip's frames) pile lines up: opened, the stale share
+    after the occlusion is 0.16-0.17 over three seeds (0.17-0.19 without), the warping error
+    0.32 of per-frame's."""
     import cv2
 
     return cv2.morphologyEx((~valid).astype(np.uint8), cv2.MORPH_OPEN,

@@ -32,9 +32,10 @@ the frame while the camera pans, before the occluder has even entered, and strok
 there at once, a Hertzmann stroke up to 16 radii long, popped out and back in (warping
 error 0.38 of per-frame painting's, bar 1/3; 0.29 now).  Hatching lines (ink painters) are
 born where a quarter of their control points lie on what needs paint, not only where their
-middle does: a line is thin, so the anchor test alone left the hatching of a repainted
-place too light, and lines churned (warping error 0.45 of per-frame's, now 0.31; stale share
-after the occlusion 0.19, now 0.17, per-frame 0.12, bar 0.18).
+middle does (a line is thin, so the anchor test alone left the hatching of a repainted
+place too light, and lines churned), and not on the specks of appeared content (warping
+error 0.45 of per-frame's, now 0.32; stale share after the occlusion 0.19, now 0.16,
+per-frame 0.12, bar 0.18).
 
 Notes
 -----
