@@ -59,9 +59,10 @@ from ..image import check_image, to_rgb
 from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
-                            carry_strokes, fade_factor, fresh_keys, join_columns, median_spacing, pack_strokes, path_errors,
-                            half_size, paint_boxes, path_lengths, share_on,
-                            sample_colors, take_columns, thin_out, underpainting, unpack_strokes)
+                            carry_strokes, fade_factor, fresh_keys, half_size, join_columns,
+                            median_spacing, pack_strokes, paint_boxes, path_errors,
+                            path_lengths, sample_colors, share_on, take_columns, thin_out,
+                            underpainting, unpack_strokes)
 
 __all__ = ["CarriedPopulation"]
 
@@ -331,8 +332,8 @@ class CarriedPopulation:
         """A fresh painting of the frame around *where* (on the half-size grid;
         :func:`~._stroke_video.paint_boxes`: boxes around its blobs, grown by twice the
         largest brush, merged, the largest blobs first up to ``repaint_budget`` of the
-        frame's area; *urgent* places first: holes, appeared content, what waits), its error map there (infinite elsewhere) and the mask of the boxes
-        painted, both on the half-size grid: ``(StrokeSet on the full canvas, (h, w),
+        frame's area; *urgent* places first: holes, appeared content, what waits), its
+        error map there (infinite elsewhere) and the mask of the boxes painted, both on the half-size grid: ``(StrokeSet on the full canvas, (h, w),
         (h, w))``."""
         h, w = self.shape
         err = np.full((h, w), np.inf, np.float32)

@@ -43,7 +43,8 @@ Deviations: the paper has no occlusion test (a stroke occluded beyond ``occlusio
 is retired, and the generic painters' line births: ours, see above); the painter fills the
 gaps a jittered grid leaves with dabs painted first; on video those dabs, placed by a raster
 scan of the holes, would jump from frame to frame, so the strokes are painted instead over
-the frame blurred by the spacing (``underpaint``; the paper's 2-pixel grid needs neither).  Delaunay triangulation by OpenCV (see :mod:`._stroke_video`).
+the frame blurred by the spacing (``underpaint``; the paper's 2-pixel grid needs neither).
+Delaunay triangulation by OpenCV (see :mod:`._stroke_video`).
 The paper's frame-to-frame colour is sampled anew, as here.
 """
 
@@ -74,11 +75,11 @@ class LitwinowiczVideoParams(StrokeMotionParams):
     """Parameters of Litwinowicz's stroke video bookkeeping."""
 
     occlusion_frames: int = param(
-        3, "Painters carried generically (all but litwinowicz's own): a stroke whose centre "
-        "the flow marks occluded (forward-backward check) is carried and drawn on with the "
-        "colour it had for up to this many frames in a row before it is retired (0: at "
-        "once); one that does not depict the frame meanwhile is retired by the fidelity "
-        "tests.", ge=0, le=100, unit="frames")
+        3, "Painters carried generically (all but litwinowicz's own): a stroke the flow "
+        "marks occluded (forward-backward check) at more than half of its control points is "
+        "carried and drawn on with the colour it had for up to this many frames in a row "
+        "before it is retired (0: at once); one that does not depict the frame meanwhile is "
+        "retired by the fidelity tests.", ge=0, le=100, unit="frames")
 
 
 class GrownPopulation:
