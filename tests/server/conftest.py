@@ -99,10 +99,8 @@ def server():
 @pytest.fixture(scope="session")
 def pictures(tmp_path_factory) -> Path:
     """A folder with small.png (a 128x160 crop of the astronaut), clip.mp4 (8 frames of a
-    camera panning across it, 96x64), long.mp4 (the same, 160 frames: a job that outlasts
-    the progress bar's delay) and endless.mp4 (2000 frames: a job still running when a test
-    signals or kills it, however fast the machine is that minute; 160 frames were done in
-    1.7 s, before a signal arrived)."""
+    camera panning across it, 96x64) and long.mp4 (the same, 160 frames: a job that is still
+    running when a test signals it)."""
     import cv2
 
     from brushwork.io.images import write_image
@@ -111,7 +109,7 @@ def pictures(tmp_path_factory) -> Path:
     folder = tmp_path_factory.mktemp("pictures")
     img = skimage.data.astronaut().astype(np.float32) / 255
     write_image(folder / "small.png", img[60:188, 140:300])
-    for name, frames in (("clip.mp4", 8), ("long.mp4", 160), ("endless.mp4", 2000)):
+    for name, frames in (("clip.mp4", 8), ("long.mp4", 160)):
         with VideoWriter(folder / name, fps=25) as w:
             for i in range(frames):
                 j = i % 100

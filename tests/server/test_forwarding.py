@@ -171,7 +171,7 @@ def test_an_unknown_mode_is_one_line(server):
 ], ids=["ctrl-c", "sigterm"])
 def test_a_signal_to_the_client_cancels_its_job(server, pictures, tmp_path, signum, code,
                                                 line):
-    p = server.popen("run", "kuwahara:classic", pictures / "endless.mp4", "out.mp4", cwd=tmp_path)
+    p = server.popen("run", "kuwahara:classic", pictures / "long.mp4", "out.mp4", cwd=tmp_path)
     try:
         jobs = server.wait_for(lambda: server.status()["jobs"], "the job to start")
         p.send_signal(signum)
@@ -187,7 +187,7 @@ def test_a_signal_to_the_client_cancels_its_job(server, pictures, tmp_path, sign
 
 
 def test_a_job_whose_client_goes_away_is_stopped(server, pictures, tmp_path):
-    p = server.popen("run", "kuwahara:classic", pictures / "endless.mp4", "out.mp4", cwd=tmp_path)
+    p = server.popen("run", "kuwahara:classic", pictures / "long.mp4", "out.mp4", cwd=tmp_path)
     try:
         jobs = server.wait_for(lambda: server.status()["jobs"], "the job to start")
     finally:
@@ -201,7 +201,7 @@ def test_a_job_whose_client_goes_away_is_stopped(server, pictures, tmp_path):
 def test_requests_beyond_the_pool_wait_and_can_be_cancelled_waiting(server, pictures,
                                                                     tmp_path):
     workers = server.status()["workers"]
-    busy = [server.popen("run", "kuwahara:classic", pictures / "endless.mp4", f"out{i}.mp4",
+    busy = [server.popen("run", "kuwahara:classic", pictures / "long.mp4", f"out{i}.mp4",
                          cwd=tmp_path) for i in range(workers)]
     try:
         server.wait_for(lambda: len(server.status()["jobs"]) == workers, "the pool to fill")

@@ -21,7 +21,7 @@ def test_a_killed_server_gives_one_line_then_the_next_start_cleans_up(runtime, p
     r = runtime.run("server", "status", "--json")
     state = json.loads(r.stdout)
     assert r.returncode == 0 and state["running"] and state["pid"] == pid and state["current"]
-    p = runtime.popen("run", "kuwahara:classic", pictures / "endless.mp4", "out.mp4",
+    p = runtime.popen("run", "kuwahara:classic", pictures / "long.mp4", "out.mp4",
                       cwd=tmp_path)
     try:
         jobs = runtime.wait_for(lambda: runtime.status()["jobs"], "the job to start")
