@@ -271,9 +271,8 @@ def warm_up() -> None:
     """Import numba and build its CPU target (its typing and lowering registries: 0.3-0.4 s
     of the first kernel call) without compiling or running a kernel, so no thread starts:
     what a fork server does once for every worker it forks."""
-    numba = _load_numba()
+    _load_numba()
     from numba.core.registry import cpu_target
 
     cpu_target.target_context.refresh()
     cpu_target.typing_context.refresh()
-    del numba

@@ -58,6 +58,7 @@ from ..errors import InputError
 from ..image import check_image, to_rgb
 from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
+from ._paint_over_strokes import seen_share
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
                             carry_strokes, fade_factor, fresh_keys, half_size, join_columns,
                             median_spacing, pack_strokes, paint_boxes, path_errors,
@@ -239,11 +240,7 @@ class CarriedPopulation:
         if self.occlusion_frames > 0 and len(s):
             # occluded where most of the stroke is, not only its anchor (paint-over's rule)
             moved, seen = motion.move_points(self.base.points)
-            h, w = self.shape  # a point leaving the frame is unseen, not occluded
-            seen = (seen | (moved[:, 0] < 0) | (moved[:, 0] > w - 1) | (moved[:, 1] < 0) |
-                    (moved[:, 1] > h - 1)).astype(np.float64)
-            counts = np.diff(self.base.offsets)
-            vis = np.add.reduceat(seen, self.base.offsets[:-1]) / counts >= _VISIBLE_SHARE
+            vis = seen_share(moved, seen, self.base.offsets, self.shape) >= _VISIBLE_SHARE
         h, w = self.shape
         inside = (xy[:, 0] >= 0) & (xy[:, 0] <= w - 1) & (xy[:, 1] >= 0) & (xy[:, 1] <= h - 1)
         cols = self.cols
@@ -333,8 +330,8 @@ class CarriedPopulation:
         :func:`~._stroke_video.paint_boxes`: boxes around its blobs, grown by twice the
         largest brush, merged, the largest blobs first up to ``repaint_budget`` of the
         frame's area; *urgent* places first: holes, appeared content, what waits), its
-        error map there (infinite elsewhere) and the mask of the boxes painted, both on the half-size grid: ``(StrokeSet on the full canvas, (h, w),
-        (h, w))``."""
+        error map there (infinite elsewhere) and the mask of the boxes painted, both on the
+        half-size grid: ``(StrokeSet on the full canvas, (h, w), (h, w))``."""
         h, w = self.shape
         err = np.full((h, w), np.inf, np.float32)
         painted = np.zeros((h, w), bool)

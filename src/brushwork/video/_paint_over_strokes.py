@@ -54,18 +54,29 @@ def carry_strokes(strokes, motion, visible_fraction: float = 0.5, max_stretch=No
     moved, visible = move_points(motion, strokes.points)
     h, w = motion.shape
     x, y = moved[:, 0], moved[:, 1]
-    in_frame = (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
-    occluded = in_frame & ~visible  # leaving the frame is not occlusion: that part is unseen
     counts = np.diff(strokes.offsets)
     r = np.repeat(strokes.radius, counts) + np.float32(1.0)  # + anti-aliasing
     inside = (x > -r) & (x < w - 1 + r) & (y > -r) & (y < h - 1 + r)
     starts = strokes.offsets[:-1]
-    seen = 1.0 - np.add.reduceat(occluded.astype(np.float64), starts) / counts
+    seen = seen_share(moved, visible, strokes.offsets, motion.shape)
     keep = (seen >= visible_fraction) & (np.add.reduceat(inside.astype(np.int64), starts) > 0)
     carried = strokes.replace(points=moved)
     if max_stretch is not None:
         keep &= stretch(strokes, carried) <= max_stretch
     return carried if keep.all() else carried.select(keep)
+
+
+def seen_share(moved: np.ndarray, visible: np.ndarray, offsets: np.ndarray,
+               shape) -> np.ndarray:
+    """Each stroke's share of control points not occluded, from its points *moved* into the
+    frame of *shape* and whether their content stays *visible* there: a point that lands in
+    the frame where the flow's forward-backward check fails is occluded; one that leaves the
+    frame is not (that part is unseen)."""
+    h, w = shape
+    x, y = moved[:, 0], moved[:, 1]
+    in_frame = (x >= 0) & (x <= w - 1) & (y >= 0) & (y <= h - 1)
+    occluded = in_frame & ~visible
+    return 1.0 - np.add.reduceat(occluded.astype(np.float64), offsets[:-1]) / np.diff(offsets)
 
 
 def move_points(motion, points) -> tuple[np.ndarray, np.ndarray]:
