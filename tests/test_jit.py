@@ -99,3 +99,40 @@ print("field", field.field.shape)
     assert "listed True False False" in out
     assert "ran True True" in out
     assert "field (24, 24, 2)" in out
+
+
+LIGHT = """
+import sys
+import numpy as np
+import brushwork
+img = np.random.default_rng(0).random((40, 40, 3), dtype=np.float32)
+out = brushwork.stylize(img, "kuwahara:classic", radius=3)
+print("sum", float(out.astype(np.float64).sum()))
+print("registries", [m for m in ("numba.typed.typeddict", "numba.np.random.generator_methods",
+                                 "numba.np.linalg", "numba.np.arraymath") if m in sys.modules])
+import numba
+from numba import typed, types
+@numba.njit
+def tally(a):
+    d = typed.Dict.empty(types.int64, types.int64)
+    for v in a:
+        d[v] = d.get(v, 0) + 1
+    return len(d), np.random.randint(1, 2)
+print("compiled later", tally(np.array([1, 1, 2, 5])))
+"""
+
+
+def test_a_cached_kernel_loads_without_numbas_lowering_registries(tmp_path):
+    """Loading a kernel from the disk cache does not build numba's whole CPU target (0.3-0.45 s
+    of a cold run: typed containers, random generators, linear algebra...; jit._load_cached).
+    The first run compiles (and builds it); the second loads the same machine code with none of
+    those modules imported, gives the same pixels, and a kernel compiled after it, using typed
+    dicts and NumPy's random module, still compiles and runs."""
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path))
+    first, second = (subprocess.run([sys.executable, "-c", LIGHT], capture_output=True,
+                                    text=True, env=env, timeout=600, check=True).stdout
+                     for _ in range(2))
+    assert "numba.typed.typeddict" in first  # compiling refreshes the whole target
+    assert "registries []" in second
+    assert first.split("registries")[0] == second.split("registries")[0]  # same pixels
+    assert "compiled later (3, 1)" in second

@@ -68,7 +68,7 @@ def _load_numba():
             from numba.core import event
 
             numba.config.THREADING_LAYER = "workqueue"
-            _skip_blas_probe()
+            _defer_blas_probe()
 
             class _Listener(event.Listener):  # numba's events reach the announcer below
                 def on_start(self, ev):
@@ -87,6 +87,24 @@ def numba_loaded() -> bool:
     return _numba is not None
 
 
+def _defer_blas_probe() -> None:
+    """Have numba's CPU target import ``numba.np.arraymath`` through :func:`_skip_blas_probe`
+    when it first loads its lowering registries (a compile, or :func:`warm_up`), not before:
+    loading a cached kernel needs neither (see :func:`_load_cached`)."""
+    from numba.core import cpu
+
+    real = cpu.CPUContext.load_additional_registries
+    if getattr(real, "_brushwork", False):
+        return
+
+    def load_additional_registries(self):
+        _skip_blas_probe()
+        return real(self)
+
+    load_additional_registries._brushwork = True
+    cpu.CPUContext.load_additional_registries = load_additional_registries
+
+
 def _skip_blas_probe() -> None:
     """Import ``numba.np.arraymath`` without its start-up probe for a BLAS.
 
@@ -95,6 +113,8 @@ def _skip_blas_probe() -> None:
     answer is yes; the real check is put back at once, and a kernel that does use linear
     algebra still runs it (and imports scipy's BLAS) when it is compiled.
     """
+    if "numba.np.arraymath" in sys.modules:
+        return
     import numba.np.linalg as linalg
 
     real = linalg.ensure_blas
@@ -158,7 +178,9 @@ class LazyKernel:
             numba = _load_numba()
             with _load_lock:
                 if self._dispatcher is None:
-                    self._dispatcher = numba.njit(**self._options)(self.py_func)
+                    dispatcher = numba.njit(**self._options)(self.py_func)
+                    _load_cached(dispatcher)
+                    self._dispatcher = dispatcher
                     _bind(self.py_func.__globals__, numba)
         return self._dispatcher
 
@@ -175,6 +197,35 @@ class LazyKernel:
 
     def __repr__(self) -> str:
         return f"<lazy kernel {self.py_func.__module__}.{self.py_func.__qualname__}>"
+
+
+def _load_cached(dispatcher) -> None:
+    """Let *dispatcher* load its machine code from the disk cache without building numba's
+    whole CPU target first.
+
+    numba's ``Cache.load_overload`` refreshes the target context before it reads the cache:
+    it imports and installs every typing and lowering registry (linear algebra, random
+    generators, typed containers, datetimes...), 0.3-0.45 s of a cold ``brushwork run`` of
+    1.3 s.  Rebuilding a cached kernel needs none of them -- only the runtime that its code
+    calls into (``rtsys``: allocation, reference counts), which is initialised here.  A
+    signature missing from the cache is compiled by numba's compiler, which refreshes the
+    contexts itself.  The machine code is the same either way; only what is imported beside it
+    differs.  Left as numba has it when its cache object lacks the private methods used (an
+    other numba version).
+    """
+    cache = getattr(dispatcher, "_cache", None)
+    load = getattr(cache, "_load_overload", None)
+    guard = getattr(cache, "_guard_against_spurious_io_errors", None)
+    if load is None or guard is None:
+        return
+    from numba.core.runtime import rtsys
+
+    def load_overload(sig, target_context):
+        rtsys.initialize(target_context)
+        with guard():
+            return load(sig, target_context)
+
+    cache.load_overload = load_overload
 
 
 _BOUND: set[int] = set()
