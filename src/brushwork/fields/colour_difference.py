@@ -29,7 +29,9 @@ def error_map(original: np.ndarray, stylized: np.ndarray, *, sigma: float = 4.0,
     (RGB frames of one size), both low-passed by *sigma* pixels (*lowpassed*: the original's,
     if already made)."""
     lo = lowpass(original, sigma) if lowpassed is None else lowpassed
-    return np.abs(lowpass(stylized, sigma) - lo).max(axis=2)
+    d = np.abs(lowpass(stylized, sigma) - lo)
+    # the same values as d.max(axis=2), which NumPy reduces 20 times slower over 3 channels
+    return np.maximum(np.maximum(d[..., 0], d[..., 1]), d[..., 2])
 
 
 def highpass(img: np.ndarray, sigma: float) -> np.ndarray:

@@ -58,7 +58,7 @@ from ..errors import InputError
 from ..image import check_image, to_rgb
 from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
-from ._paint_over_strokes import seen_share
+from ._mosaic import mosaic, pack, unpack_strokes_to_boxes
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
                             carry_strokes, fade_factor, fresh_keys, half_size, join_columns,
                             median_spacing, pack_strokes, paint_boxes, path_errors,
@@ -72,6 +72,7 @@ _PRUNE_GROWTH = 1.5   # covered strokes are dropped whenever the set has grown b
 _KEEP_DEPTH = 2       # ... covered this many times over (as paint-over's keep_depth)
 _VISIBLE_SHARE = 0.5  # occlusion grace: occluded below this share of visible control points
 _LINE_SHARE = 0.25    # line births: a fresh line on need at more than this share of its points
+_MOSAIC_PAD = 8       # px of replicated border around each box of the fresh painting's mosaic
 
 
 class CarriedPopulation:
@@ -157,14 +158,14 @@ class CarriedPopulation:
         self.err_ref = error_map(_half_image(frame), first.image, sigma=0.5 * _SIGMA)
         self.pending = np.zeros(first.alpha.shape, bool)
 
-    def _blurred(self, frame, sigma: float) -> np.ndarray:
-        """The frame blurred by *sigma* (:func:`_fast_blur`), made once per frame and
-        sigma (:meth:`start` and :meth:`advance` empty the cache): recolouring, the drift
-        test and the births all sample the same blurs."""
+    def _blurred(self, frame, sigma: float, xy) -> np.ndarray:
+        """Colours ``(n, 3)`` at *xy* of the frame blurred by *sigma* (:func:`_fast_blur`,
+        made once per frame and sigma: :meth:`start` and :meth:`advance` empty the cache):
+        recolouring, the drift test and the births all sample the same blurs."""
         key = float(sigma)
         if key not in self._blurs:
             self._blurs[key] = _fast_blur(frame, key)
-        return self._blurs[key]
+        return _sample_blur(self._blurs[key], xy)
 
     def _samples(self, frame, xy, group) -> np.ndarray:
         """Colours of the frame at *xy*, blurred by each stroke's brush radius (its layer's
@@ -172,17 +173,20 @@ class CarriedPopulation:
         out = np.empty((len(xy), 3), np.float32)
         for g in np.unique(group).tolist():
             sel = group == g
-            out[sel] = sample_colors(self._blurred(frame, 2.0 ** g), xy[sel])
+            out[sel] = self._blurred(frame, 2.0 ** g, xy[sel])
         return out
 
     def _errors(self, frame, strokes: StrokeSet, group) -> np.ndarray:
         """Each stroke's colour against the frame along its path, low-passed by half its
         brush (a stroke's own footprint, not its neighbourhood)."""
-        out = np.zeros(len(strokes))
+        if not len(strokes):
+            return np.zeros(0)
+        per_point = np.repeat(group, np.diff(strokes.offsets))
+        c = np.empty((len(per_point), 3), np.float32)
         for g in np.unique(group).tolist():
-            sel = np.flatnonzero(group == g)
-            out[sel] = path_errors(self._blurred(frame, 0.5 * 2.0 ** g), strokes.select(sel))
-        return out
+            sel = per_point == g
+            c[sel] = self._blurred(frame, 0.5 * 2.0 ** g, strokes.points[sel])
+        return path_errors(None, strokes, samples=c)
 
     @staticmethod
     def _extent(strokes: StrokeSet) -> np.ndarray:
@@ -236,11 +240,12 @@ class CarriedPopulation:
         from .motion import warp
 
         self._blurs = {}
-        s, xy, vis = carry_strokes(self.base, motion)
-        if self.occlusion_frames > 0 and len(s):
-            # occluded where most of the stroke is, not only its anchor (paint-over's rule)
-            moved, seen = motion.move_points(self.base.points)
-            vis = seen_share(moved, seen, self.base.offsets, self.shape) >= _VISIBLE_SHARE
+        # with occlusion_frames, occluded where most of the stroke is, not only its anchor
+        # (paint-over's rule)
+        grace = self.occlusion_frames > 0
+        s, xy, vis = carry_strokes(self.base, motion, seen=grace)
+        if grace:
+            vis = vis >= _VISIBLE_SHARE
         h, w = self.shape
         inside = (xy[:, 0] >= 0) & (xy[:, 0] <= w - 1) & (xy[:, 1] >= 0) & (xy[:, 1] <= h - 1)
         cols = self.cols
@@ -287,7 +292,8 @@ class CarriedPopulation:
         # more than the budget's share of the frame (painting costs its area; a pan needs a
         # strip at a border)
         appeared = ~valid if (self.ink and not self.line_births) else _appeared(valid)
-        fresh, err_fresh, painted = self._fresh(frame, seed, appeared | holes | worse | pending,
+        fresh, err_fresh, painted = self._fresh(frame, seed,
+                                                appeared | holes | _opened(worse) | pending,
                                                 appeared | holes | pending)
         replace = worse & (err_now - err_fresh > margin)
         dying |= alive & (share_on(self.base, _full_size(replace, self.shape)) > 0.25)
@@ -336,28 +342,31 @@ class CarriedPopulation:
         err = np.full((h, w), np.inf, np.float32)
         painted = np.zeros((h, w), bool)
         grow = int(2 * 2.0 ** max(self.layers["group"].max(initial=0), 0)) + 4
-        if self.ink:  # hatching's tone depends on the picture it is drawn for: all of it
-            boxes = [(0, 0, h, w)] if where.any() else []
-        else:
-            boxes = [(2 * y0, 2 * x0, min(2 * y1, h), min(2 * x1, w)) for y0, x0, y1, x1 in
-                     paint_boxes(where, -(-grow // 2), budget=self.options.repaint_budget,
-                                 urgent=urgent)]
-        parts = []
-        for k, (y0, x0, y1, x1) in enumerate(boxes):
+        boxes = [(2 * y0, 2 * x0, min(2 * y1, h), min(2 * x1, w)) for y0, x0, y1, x1 in
+                 paint_boxes(where, -(-grow // 2), budget=self.options.repaint_budget,
+                             urgent=urgent)]
+        for y0, x0, y1, x1 in boxes:
             painted[y0:y1, x0:x1] = True
-            crop = np.ascontiguousarray(frame[y0:y1, x0:x1])
-            s, canvas = self._paint(crop, seed + k, flat=True)
-            if len(s):
-                if canvas is None:
-                    canvas = _full_image(self._raster(s).image, crop.shape[:2])
-                err[y0:y1, x0:x1] = error_map(crop, canvas, sigma=_SIGMA)
-                parts.append(StrokeSet(s.points + np.float32((x0, y0)), s.offsets, s.radius,
-                                       s.color, s.opacity, shape=(h, w), order=s.order,
-                                       id=s.id, curve=s.curve, background=s.background))
-        err, painted = err[::2, ::2], painted[::2, ::2]
-        if not parts:
-            return None, err, painted
-        return StrokeSet.concatenate(parts, renumber=True), err, painted
+        if not boxes:
+            return None, err[::2, ::2], painted[::2, ::2]
+        # the boxes painted in one call, packed side by side (:mod:`._mosaic`): a painter's
+        # setup is paid once, not once a box
+        if len(boxes) == 1:
+            y0, x0, y1, x1 = boxes[0]
+            places, img = [(0, 0)], np.ascontiguousarray(frame[y0:y1, x0:x1])
+        else:
+            shape, places = pack(boxes, w, _MOSAIC_PAD)
+            img = mosaic(frame, boxes, places, shape, _MOSAIC_PAD)
+        s, canvas = self._paint(img, seed, flat=True)
+        if not len(s):
+            return None, err[::2, ::2], painted[::2, ::2]
+        if canvas is None:
+            canvas = _full_image(self._raster(s).image, img.shape[:2])
+        e = error_map(img, canvas, sigma=_SIGMA)
+        for (y0, x0, y1, x1), (r, c) in zip(boxes, places):
+            err[y0:y1, x0:x1] = e[r:r + y1 - y0, c:c + x1 - x0]
+        fresh = unpack_strokes_to_boxes(s, boxes, places, (h, w))
+        return (fresh if len(fresh) else None), err[::2, ::2], painted[::2, ::2]
 
     def _births(self, frame, rng, fresh, need, xy, alive) -> None:
         """Strokes of the *fresh* painting anchored in (within their radius of) *need* and
@@ -448,6 +457,14 @@ def _appeared(valid: np.ndarray) -> np.ndarray:
                             np.ones((3, 3), np.uint8)).astype(bool)
 
 
+def _opened(mask: np.ndarray) -> np.ndarray:
+    """*mask* less its specks (a 2 x 2 opening on the half-size grid)."""
+    import cv2
+
+    return cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN,
+                            np.ones((2, 2), np.uint8)).astype(bool)
+
+
 def _half_image(img: np.ndarray) -> np.ndarray:
     """*img* on the half-size grid (``ceil(h / 2) x ceil(w / 2)``, area average)."""
     import cv2
@@ -468,21 +485,34 @@ def _full_size(mask: np.ndarray, shape) -> np.ndarray:
     return mask.repeat(2, axis=0).repeat(2, axis=1)[:shape[0], :shape[1]]
 
 
-def _fast_blur(frame: np.ndarray, sigma: float) -> np.ndarray:
+def _fast_blur(frame: np.ndarray, sigma: float) -> tuple[np.ndarray, float, float]:
     """:func:`~._stroke_video.underpainting` (the frame blurred by *sigma*, replicated
-    borders, clipped), made at a half or a quarter of the resolution for sigma from 2 or 4 px
-    and enlarged bilinearly: the area reduction and the enlargement blur too, so the blur at
-    the small size is what makes the variances add up to sigma squared.  The samples taken
-    from it differ from the full-size blur's by a few thousandths; it costs a tenth."""
+    borders, clipped) for sampling at points (:func:`_sample_blur`): made at a half or a
+    quarter of the resolution for sigma from 2 or 4 px and sampled there, bilinearly; the
+    area reduction and the interpolation blur too, so the blur at the small size is what makes
+    the variances add up to sigma squared.  The samples differ from the full-size blur's by a
+    few thousandths; it costs a tenth (and the enlargement to full size, which cost as much
+    again, is not made).  Returns the image and its scale in x and y (1 at full size)."""
     import cv2
 
     if sigma < 2.0:
-        return underpainting(frame, sigma)
+        return underpainting(frame, sigma), 1.0, 1.0
     k = 2 if sigma < 4.0 else 4
     h, w = frame.shape[:2]
-    small = cv2.resize(frame, (-(-w // k), -(-h // k)), interpolation=cv2.INTER_AREA)
-    # variances in full-size pixels: box of k (area), triangle of 2k (bilinear enlargement)
+    sw, sh = -(-w // k), -(-h // k)
+    small = cv2.resize(frame, (sw, sh), interpolation=cv2.INTER_AREA)
+    # variances in full-size pixels: box of k (area), triangle of 2k (bilinear interpolation)
     rest = max(sigma * sigma - (k * k - 1) / 12.0 - k * k / 6.0, 0.25 * k * k)
     small = cv2.GaussianBlur(small, (0, 0), np.sqrt(rest) / k, borderType=cv2.BORDER_REPLICATE)
-    big = cv2.resize(small, (w, h), interpolation=cv2.INTER_LINEAR)
-    return np.clip(big, 0.0, 1.0)
+    return np.clip(small, 0.0, 1.0), sw / w, sh / h
+
+
+def _sample_blur(blur, xy) -> np.ndarray:
+    """Bilinear colours ``(n, 3)`` of a :func:`_fast_blur` at full-size points *xy*."""
+    img, sx, sy = blur
+    if sx == 1.0 and sy == 1.0:
+        return sample_colors(img, xy)
+    # the points as stored (float32), as sample_colors takes them at full size: a carried
+    # anchor and the same anchor computed anew must sample the same colour
+    xy = np.asarray(xy, np.float32).reshape(-1, 2).astype(np.float64)
+    return sample_colors(img, (xy + 0.5) * (sx, sy) - 0.5)

@@ -297,7 +297,8 @@ def stroke_fit(strokes, lowpassed, error) -> tuple[np.ndarray, np.ndarray]:
     h, w = error.shape
     ix = np.clip(np.rint(x).astype(np.intp), 0, w - 1)
     iy = np.clip(np.rint(y).astype(np.intp), 0, h - 1)
-    own = np.abs(lowpassed[iy, ix] - strokes.color[sid]).max(axis=1).astype(np.float64)
+    d = np.abs(lowpassed[iy, ix] - strokes.color[sid])
+    own = np.maximum(np.maximum(d[:, 0], d[:, 1]), d[:, 2]).astype(np.float64)  # max(axis=1)
     starts = np.searchsorted(sid, np.arange(n))
     counts = np.diff(np.append(starts, len(sid)))
     return (np.add.reduceat(own, starts) / counts,

@@ -92,16 +92,27 @@ def anchors(strokes: StrokeSet) -> np.ndarray:
     return np.add.reduceat(pts, strokes.offsets[:-1], axis=0) / np.diff(strokes.offsets)[:, None]
 
 
-def carry_strokes(strokes: StrokeSet, motion) -> tuple[StrokeSet, np.ndarray, np.ndarray]:
-    """Move every control point of *strokes* (on frame t-1) into frame t by the forward flow.
+def carry_strokes(strokes: StrokeSet, motion,
+                  seen: bool = False) -> tuple[StrokeSet, np.ndarray, np.ndarray]:
+    """Move every control point of *strokes* (on frame t-1) into frame t by the forward flow
+    (:func:`~._paint_over_strokes.move_points`: the flow sampled by OpenCV's remap, several
+    times faster on a painting's tens of thousands of points).
 
     Returns the moved strokes, their anchors ``(n, 2)`` moved the same way, and ``visible``
-    ``(n,)``: the anchor's content is still visible (not occluded) and inside the frame.
+    ``(n,)``: the anchor's content is still visible (not occluded) and inside the frame; with
+    *seen*, ``visible`` is instead each stroke's share of control points not occluded
+    (:func:`~._paint_over_strokes.seen_share`), from the same moved points.
     """
+    from ._paint_over_strokes import move_points, seen_share
+
     a = anchors(strokes)
-    moved, vis = motion.move_points(np.concatenate([strokes.points, a]))
+    moved, vis = move_points(motion, np.concatenate([strokes.points, a]))
     p = len(strokes.points)
-    return strokes.replace(points=moved[:p]), moved[p:].astype(np.float64), vis[p:]
+    out = strokes.replace(points=moved[:p])
+    if seen:
+        return out, moved[p:].astype(np.float64), seen_share(moved[:p], vis[:p],
+                                                             strokes.offsets, motion.shape)
+    return out, moved[p:].astype(np.float64), vis[p:]
 
 
 def sample_colors(frame: np.ndarray, xy) -> np.ndarray:
@@ -121,17 +132,18 @@ def recolor(strokes: StrokeSet, frame: np.ndarray, offset=None, xy=None) -> Stro
     return strokes.replace(color=np.clip(c, 0.0, 1.0))
 
 
-def path_errors(lowpass: np.ndarray, strokes: StrokeSet) -> np.ndarray:
+def path_errors(lowpass, strokes: StrokeSet, samples=None) -> np.ndarray:
     """``(n,)`` how far each stroke's colour is from *lowpass* (an RGB frame low-passed at the
     strokes' scale) along its path: the mean over its control points of the largest channel
-    difference."""
+    difference.  *samples* ``(P, 3)``: the low-passed colours at the control points, if
+    already taken (*lowpass* is then not read)."""
     if not len(strokes):
         return np.zeros(0)
-    pts = strokes.points
-    c = sample_colors(lowpass, pts)
+    c = sample_colors(lowpass, strokes.points) if samples is None else samples
     counts = np.diff(strokes.offsets)
-    own = np.repeat(strokes.color, counts, axis=0)
-    err = np.abs(c - own).max(axis=1).astype(np.float64)
+    d = np.abs(c - np.repeat(strokes.color, counts, axis=0))
+    # the largest channel difference: max(axis=1), which NumPy reduces many times slower
+    err = np.maximum(np.maximum(d[:, 0], d[:, 1]), d[:, 2]).astype(np.float64)
     return np.add.reduceat(err, strokes.offsets[:-1]) / counts
 
 
