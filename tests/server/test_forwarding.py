@@ -274,15 +274,17 @@ def test_another_user_is_refused(server):
 
 
 _IMPORTS = """
-import sys
+import atexit, sys
 before = set(sys.modules)
 report, sys.argv = sys.argv[1], ["brushwork", *sys.argv[2:]]
-try:
-    from brushwork.cli.main import main
-    main()
-finally:
+
+@atexit.register  # the console script's main() ends the process (cli.main.exit_process)
+def _report():
     with open(report, "w") as fh:
         fh.write("\\n".join(sorted(set(sys.modules) - before)))
+
+from brushwork.cli.main import main
+main()
 """
 
 

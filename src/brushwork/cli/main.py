@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import enum
+import gc
 import os
 import signal
 import sys
@@ -77,13 +78,48 @@ def _finish_forwarded(outcome) -> int:
     return outcome.code
 
 
+START_UP_SECONDS = 2.0  # how long the console script runs without the cycle collector
+_collector_paused = False
+
+
+def _resume_collector() -> None:
+    global _collector_paused
+    if _collector_paused:
+        _collector_paused = False
+        gc.enable()
+
+
+def pause_collector(seconds: float = START_UP_SECONDS) -> None:
+    """Run without Python's cycle collector for the first *seconds* of the process.
+
+    A cold ``brushwork run`` creates some 700 modules' worth of objects (numba's above all),
+    and the collector, run by allocation counts, scanned them about 200 times: 0.08-0.18 s of
+    the 1 s a one-photo command takes, to free next to nothing.  A timer turns it back on, so
+    a long render, the studio or a server collects as usual after its start; a child forked
+    meanwhile (a server in the foreground starting a job) turns it back on at once."""
+    global _collector_paused
+    if _collector_paused or not gc.isenabled():
+        return
+    gc.disable()
+    _collector_paused = True
+    timer = threading.Timer(seconds, _resume_collector)
+    timer.daemon = True
+    timer.start()
+
+
+os.register_at_fork(after_in_child=_resume_collector)
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Entry point of the console script; returns (and exits with) the exit code.
+    """Entry point of the console script.
 
     Called without *argv* (the console script), a running render server may do the work
-    (:func:`brushwork.server.client.forward`); with *argv* it always runs in this process."""
+    (:func:`brushwork.server.client.forward`), and the process ends with the exit code
+    (:func:`exit_process`; ``atexit`` handlers run, ``finally`` blocks around the call do
+    not).  With *argv* it always runs in this process and returns the exit code."""
     args = list(sys.argv[1:] if argv is None else argv)
-    if argv is None:
+    if argv is None:  # a process of its own (main(argv) from Python leaves the collector be)
+        pause_collector()
         from ..server.client import forward
 
         forwarded = forward(args)
@@ -133,8 +169,33 @@ def main(argv: list[str] | None = None) -> int:
                    "(run again with --traceback and report it)", err=True)
         code = ExitCode.INTERNAL_ERROR
     if argv is None:
-        sys.exit(int(code))
+        exit_process(int(code))
     return int(code)
+
+
+def exit_process(code: int) -> None:
+    """End the console script's process with *code*, skipping the interpreter's tear-down when
+    nothing is left to wait for.
+
+    Python's finalization clears every module and collects what they held: with numba and
+    LLVM loaded, 0.15-0.25 s after a one-photo ``brushwork run`` has written its output (a
+    quarter of the command).  When only daemon threads are left, the standard streams are
+    flushed and the ``atexit`` handlers run (logging, temporary folders, multiprocessing),
+    then the process exits at once (``os._exit``).  Otherwise (a thread still working) the
+    interpreter ends as usual and waits for it.
+    """
+    import atexit
+
+    if any(t.is_alive() and not t.daemon and t is not threading.main_thread()
+           for t in threading.enumerate()):
+        sys.exit(code)
+    for stream in (sys.stdout, sys.stderr):
+        try:
+            stream.flush()
+        except (OSError, ValueError):  # a closed pipe (`brushwork list | head`) or stream
+            pass
+    atexit._run_exitfuncs()
+    os._exit(code)
 
 
 def _one_line(text: str) -> str:

@@ -553,18 +553,23 @@ _DIRECT_MODES = ("1", "L", "LA", "RGB", "RGBA")  # deeper modes are decoded by O
 
 
 def _encode(img: np.ndarray, alpha, fmt: str, bit_depth, quality: int, where: str) -> bytes:
-    planes = [img] if img.ndim == 2 else [img[..., c] for c in range(3)]
     deep = bit_depth != 8  # written by OpenCV
-    if len(planes) == 1 and (fmt == "webp" or (deep and alpha is not None)):
-        planes *= 3  # WebP has no gray mode; OpenCV writes no deep gray+alpha
-    if alpha is not None:
-        planes.append(alpha)
-    q = np.stack(planes, axis=-1)
+    tripled = img.ndim == 2 and (fmt == "webp" or (deep and alpha is not None))
+    if alpha is None and not tripled:
+        q = img[..., None] if img.ndim == 2 else img  # no copy of the planes (1 MP: 20 ms)
+    else:
+        planes = [img] if img.ndim == 2 else [img[..., c] for c in range(3)]
+        if tripled:
+            planes *= 3  # WebP has no gray mode; OpenCV writes no deep gray+alpha
+        if alpha is not None:
+            planes.append(alpha)
+        q = np.stack(planes, axis=-1)
     if bit_depth == "float":
         q = q.astype(np.float32)
     else:
         peak, dtype = (65535, np.uint16) if bit_depth == 16 else (255, np.uint8)
-        q = np.rint(q * peak).astype(dtype)
+        scaled = np.multiply(q, np.float32(peak))  # one float temporary, rounded in place
+        q = np.rint(scaled, out=scaled).astype(dtype)
     q = q[..., 0] if q.shape[2] == 1 else q
     if deep:
         bgr = q if q.ndim == 2 else np.ascontiguousarray(q[..., [2, 1, 0, 3][: q.shape[2]]])
