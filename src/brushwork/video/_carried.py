@@ -39,9 +39,15 @@ Cost
     (or a square six growths wide, if larger: small frames), the blobs with the most need
     first, large boxes cut into tiles.  What does not fit waits: appeared content and holes
     are remembered (``pending``, carried by the flow), and stale paint not repainted stays
-    worse than its reference, so it comes back by itself.  The fresh paintings are made
-    with flat layer renders (the strokes are rendered textured in the frame) and their
-    error maps from the painter's own picture where it has one.  Strokes covered twice over
+    worse than its reference, so it comes back by itself.  Stale paint is no reason to
+    paint where it is a speck (a 2 x 2 opening on the half-size grid: a box grown by two
+    brushes around each speck had a fifth of Big Buck Bunny's frame painted every frame for
+    0.4 % of its pixels; a fifteenth without them).  All boxes of a frame are painted in
+    one call of the painter, packed side by side (:mod:`._mosaic`: painted one call a box,
+    12-27 boxes a frame cost a whole painting in the painters' setup), ink painters' too
+    (their hatching's tone is local: the painter blurs the luma by a few pixels).  The
+    fresh paintings are made with flat layer renders (the strokes are rendered textured in
+    the frame) and their error maps from the painter's own picture where it has one.  Strokes covered twice over
     by later ones are dropped (paint-over's depth peeling, on the half-size canvas) whenever
     the set has grown by half: the set stays about a painting's size and the render does not
     pay for buried paint.  The maps behind the decisions (errors, coverage) are made on the
@@ -58,12 +64,12 @@ from ..errors import InputError
 from ..image import check_image, to_rgb
 from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
-from ._mosaic import mosaic, pack, unpack_strokes_to_boxes
+from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
                             carry_strokes, fade_factor, fresh_keys, half_size, join_columns,
                             median_spacing, pack_strokes, paint_boxes, path_errors,
                             path_lengths, sample_colors, share_on, take_columns, thin_out,
-                            underpainting, unpack_strokes)
+                            underpainting, unpack_strokes, without_specks)
 
 __all__ = ["CarriedPopulation"]
 
@@ -72,7 +78,6 @@ _PRUNE_GROWTH = 1.5   # covered strokes are dropped whenever the set has grown b
 _KEEP_DEPTH = 2       # ... covered this many times over (as paint-over's keep_depth)
 _VISIBLE_SHARE = 0.5  # occlusion grace: occluded below this share of visible control points
 _LINE_SHARE = 0.25    # line births: a fresh line on need at more than this share of its points
-_MOSAIC_PAD = 8       # px of replicated border around each box of the fresh painting's mosaic
 
 
 class CarriedPopulation:
@@ -291,10 +296,10 @@ class CarriedPopulation:
         # the fresh painting is made only around what needs it, most needed first, and no
         # more than the budget's share of the frame (painting costs its area; a pan needs a
         # strip at a border)
-        appeared = ~valid if (self.ink and not self.line_births) else _appeared(valid)
-        fresh, err_fresh, painted = self._fresh(frame, seed,
-                                                appeared | holes | _opened(worse) | pending,
-                                                appeared | holes | pending)
+        appeared = _appeared(valid)
+        # (stale paint: its specks left out, see the module's Cost)
+        urgent = appeared | holes | pending
+        fresh, err_fresh, painted = self._fresh(frame, seed, urgent | without_specks(worse), urgent)
         replace = worse & (err_now - err_fresh > margin)
         dying |= alive & (share_on(self.base, _full_size(replace, self.shape)) > 0.25)
         drop = age_and_fade(cols, dying, self.fade_frames) | ~inside
@@ -351,12 +356,7 @@ class CarriedPopulation:
             return None, err[::2, ::2], painted[::2, ::2]
         # the boxes painted in one call, packed side by side (:mod:`._mosaic`): a painter's
         # setup is paid once, not once a box
-        if len(boxes) == 1:
-            y0, x0, y1, x1 = boxes[0]
-            places, img = [(0, 0)], np.ascontiguousarray(frame[y0:y1, x0:x1])
-        else:
-            shape, places = pack(boxes, w, _MOSAIC_PAD)
-            img = mosaic(frame, boxes, places, shape, _MOSAIC_PAD)
+        img, places = boxes_picture(frame, boxes, MOSAIC_PAD)
         s, canvas = self._paint(img, seed, flat=True)
         if not len(s):
             return None, err[::2, ::2], painted[::2, ::2]
@@ -443,26 +443,20 @@ def _appeared(valid: np.ndarray) -> np.ndarray:
     paint reaches over them; once they are bare, they are holes and painted as such), and
     painted for their own sake they cost a box each, grown by twice the largest brush (a
     third to all of the frame painted every frame for 2-5 % of invalid pixels, Big Buck
-    Bunny at 640 x 272).  Not for ink painters without ``line_births`` (hays-essa): their
-    fresh hatching covers the frame whenever anything needs it, and the specks' births keep
-    the carried hatching's tone (the occlusion clip's stale share under hays-essa 0.16 with
-    them, 0.18 without; per-frame 0.12).  With ``line_births`` (litwinowicz), whose lines
-    join where a quarter of them lies on what needs paint, the specks of a pan whose flow
-    fails (30-45 % of the occlusion clip's frames) pile lines up: opened, the stale share
-    after the occlusion is 0.16-0.17 over three seeds (0.17-0.19 without), the warping error
-    0.32 of per-frame's."""
+    Bunny at 640 x 272).  For ink painters too: under ``hays-essa`` their specks' births
+    kept the carried hatching's tone a little better (the occlusion clip's stale share 0.15
+    with them, 0.18 without, bar 0.18, when the fresh hatching covered the whole frame), but
+    the specks of a pan all over the frame cost a fresh hatching of all of it every frame,
+    1.7 times per-frame painting's cost; with the fresh hatching made in boxes and the
+    specks opened, 0.18 (carphone 0.28, bar 0.32).  Under ``litwinowicz`` (``line_births``),
+    whose lines join where a quarter of them lies on what needs paint, the specks of a pan
+    whose flow fails (30-45 % of the occlusion clip's frames) piled lines up: opened, the
+    stale share after the occlusion is 0.16-0.17 over three seeds (0.17-0.19 without), the
+    warping error 0.32 of per-frame's."""
     import cv2
 
     return cv2.morphologyEx((~valid).astype(np.uint8), cv2.MORPH_OPEN,
                             np.ones((3, 3), np.uint8)).astype(bool)
-
-
-def _opened(mask: np.ndarray) -> np.ndarray:
-    """*mask* less its specks (a 2 x 2 opening on the half-size grid)."""
-    import cv2
-
-    return cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN,
-                            np.ones((2, 2), np.uint8)).astype(bool)
 
 
 def _half_image(img: np.ndarray) -> np.ndarray:

@@ -18,7 +18,19 @@ import numpy as np
 
 from ..strokes.model import StrokeSet
 
-__all__ = ["pack", "mosaic", "unpack_strokes_to_boxes"]
+MOSAIC_PAD = 8  # px of replicated border around each crop (a painter's blurs, gradients)
+
+__all__ = ["MOSAIC_PAD", "pack", "mosaic", "boxes_picture", "unpack_strokes_to_boxes"]
+
+
+def boxes_picture(frame: np.ndarray, boxes, pad: int) -> tuple[np.ndarray, list]:
+    """The picture to paint for *boxes* of *frame* and where each box's crop lies in it:
+    the crop itself for one box, else the :func:`mosaic` of a :func:`pack`."""
+    if len(boxes) == 1:
+        y0, x0, y1, x1 = boxes[0]
+        return np.ascontiguousarray(frame[y0:y1, x0:x1]), [(0, 0)]
+    shape, places = pack(boxes, frame.shape[1], pad)
+    return mosaic(frame, boxes, places, shape, pad), places
 
 
 def pack(boxes, width: int, pad: int) -> tuple[tuple[int, int], list[tuple[int, int]]]:
@@ -57,10 +69,23 @@ def mosaic(frame: np.ndarray, boxes, places, shape, pad: int) -> np.ndarray:
     import cv2
 
     out = np.zeros((*shape, *frame.shape[2:]), frame.dtype)
+    empty = np.ones(shape, np.uint8)
     for (y0, x0, y1, x1), (r, c) in zip(boxes, places):
         crop = cv2.copyMakeBorder(np.ascontiguousarray(frame[y0:y1, x0:x1]), pad, pad, pad, pad,
                                   cv2.BORDER_REPLICATE)
         out[r - pad:r + y1 - y0 + pad, c - pad:c + x1 - x0 + pad] = crop
+        empty[r - pad:r + y1 - y0 + pad, c - pad:c + x1 - x0 + pad] = 0
+    if empty.any():
+        # the rest takes the colour of the nearest painted pixel (the crops' borders carried
+        # on): a black gap would be a strong edge beside every crop, and painters orient
+        # their strokes in flat places by the strong edges around (interpolated orientation)
+        _, label = cv2.distanceTransformWithLabels(empty, cv2.DIST_L2, 3,
+                                                   labelType=cv2.DIST_LABEL_PIXEL)
+        ys, xs = np.nonzero(empty == 0)  # the labels number the zero pixels in this order
+        at = np.zeros(int(label.max()) + 1, np.intp)
+        at[label[ys, xs]] = ys * shape[1] + xs
+        flat = out.reshape(shape[0] * shape[1], -1)
+        flat[:] = flat[at[label.ravel()]]
     return out
 
 

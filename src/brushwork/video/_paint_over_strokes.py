@@ -11,7 +11,7 @@ import numpy as np
 
 __all__ = ["MAX_DIFFERENCE", "UNPAINTED", "change_map", "carry_strokes", "hidden_strokes",
            "is_ink", "numbered", "stroke_tests", "half_image", "half_flow", "clip_strokes",
-           "stretch", "stroke_fit", "move_points"]
+           "stretch", "stroke_fit", "stroke_samples", "move_points"]
 
 MAX_DIFFERENCE = np.float32(255.0 * math.sqrt(3.0))  # D_V where the motion is not valid
 UNPAINTED = np.float32(1.0e6)                        # D_V where the carried canvas is bare
@@ -155,7 +155,7 @@ def numbered(strokes, first_id: int, first_order: float):
                            order=first_order + rank)
 
 
-def _samples(strokes):
+def stroke_samples(strokes):
     """Points along every stroke's control polygon, at most ``max(r, 1)`` pixels apart (and
     each stroke's last point): ``(x, y, half side of the box, owner)``, sorted by owner."""
     pts = strokes.points.astype(np.float64)
@@ -176,19 +176,19 @@ def _samples(strokes):
     return xy[order, 0], xy[order, 1], step[sid], sid
 
 
-def stroke_tests(strokes, maps, thresholds, share: float = 0.0) -> np.ndarray:
+def stroke_tests(strokes, maps, thresholds, share: float = 0.0, along=None) -> np.ndarray:
     """Bool ``(n,)``: whether more than *share* of the places along each of *strokes* (0:
     some place) pass every test -- the mean
     of each ``(H, W)`` map of *maps* (the strokes' canvas size) over a box of side
     ``2 max(r, 1)`` centred there above its threshold of *thresholds* (the paper's test of a
     region M, with M the stroke's footprint, sampled along its control polygon by
-    :func:`_samples`)."""
+    :func:`stroke_samples`; *along*: those places, if already made)."""
     import cv2
 
     n = len(strokes)
     if not n:
         return np.zeros(0, bool)
-    x, y, r, sid = _samples(strokes)
+    x, y, r, sid = stroke_samples(strokes) if along is None else along
     h, w = maps[0].shape
     x0 = np.clip(np.floor(x - r), 0, w - 1).astype(np.intp)
     x1 = np.clip(np.floor(x + r) + 1, x0 + 1, w).astype(np.intp)
@@ -285,15 +285,15 @@ def stretch(before, after) -> np.ndarray:
     return np.maximum(r, 1.0 / r)
 
 
-def stroke_fit(strokes, lowpassed, error) -> tuple[np.ndarray, np.ndarray]:
+def stroke_fit(strokes, lowpassed, error, along=None) -> tuple[np.ndarray, np.ndarray]:
     """Per stroke: how far its colour is from *lowpassed* (the frame low-passed, ``(H, W,
     3)``), and the mean of *error* ``(H, W)`` (the carried painting's), both over the points
-    along it (:func:`_samples`, nearest pixel; largest channel difference): whether painting
+    along it (:func:`stroke_samples`, nearest pixel; largest channel difference): whether painting
     the stroke would show the frame better than what is there."""
     n = len(strokes)
     if not n:
         return np.zeros(0), np.zeros(0)
-    x, y, _, sid = _samples(strokes)
+    x, y, _, sid = stroke_samples(strokes) if along is None else along
     h, w = error.shape
     ix = np.clip(np.rint(x).astype(np.intp), 0, w - 1)
     iy = np.clip(np.rint(y).astype(np.intp), 0, h - 1)

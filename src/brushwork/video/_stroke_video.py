@@ -47,7 +47,7 @@ __all__ = ["StrokeMotionParams", "StrokeVideo", "anchors", "carry_strokes",
            "sample_colors", "recolor", "path_errors", "half_size", "paint_boxes", "path_lengths", "share_on", "thin_out", "fill_in", "big_triangles", "Triangulation",
            "underpainting",
            "fresh_keys", "rng_state", "rng_from_state", "pack_strokes", "unpack_strokes",
-           "median_spacing", "take_columns", "join_columns"]
+           "median_spacing", "take_columns", "join_columns", "without_specks"]
 
 _FIELDS = ("points", "offsets", "radius", "color", "opacity", "order", "id", "curve")
 _BOX_COST = 1024  # px: what painting one more box costs beyond its area (the painter's setup)
@@ -217,6 +217,16 @@ def paint_boxes(mask: np.ndarray, grow: int, whole: float = 0.6, budget: float =
             kept.append(tuple(boxes[i]))
             room -= area[i]
     return kept
+
+
+def without_specks(mask: np.ndarray) -> np.ndarray:
+    """*mask* less its specks (a 2 x 2 opening): on the half-size grid, places of 4 x 4
+    pixels and less, no reason to paint a box grown by two brushes around them (the fidelity
+    measures low-pass by 4 px)."""
+    import cv2
+
+    return cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN,
+                            np.ones((2, 2), np.uint8)).astype(bool)
 
 
 def half_size(s: StrokeSet) -> StrokeSet:

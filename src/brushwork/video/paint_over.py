@@ -102,7 +102,7 @@ from ..params import Params, param
 from ..references import cite
 from ._paint_over_strokes import (MAX_DIFFERENCE, UNPAINTED, carry_strokes, change_map,
                                   clip_strokes, half_flow, half_image, hidden_strokes, is_ink,
-                                  numbered, stroke_fit, stroke_tests)
+                                  numbered, stroke_fit, stroke_samples, stroke_tests)
 from .temporal import frame_seed, register_temporal
 
 __all__ = ["PaintOver", "PaintOverParams", "change_map", "carry_strokes", "hidden_strokes",
@@ -212,10 +212,13 @@ class PaintOver:
     def _paint_where(self, rgb, where, rng):
         """The technique's painting of *rgb* in boxes around *where* (half size), grown by
         twice the largest brush so that the strokes there see their surroundings
-        (:func:`~._stroke_video.paint_boxes`, merged freely -- a painter's setup, its
-        orientation field, costs as much as a sixteenth of the frame -- and the whole frame
-        when they cover most of it): a slow shot costs a fraction of a painting."""
+        (:func:`~._stroke_video.paint_boxes`: merged where their union costs no more than
+        both, the whole frame when they cover most of it), all painted in one call
+        (:mod:`._mosaic`: a painter's setup, its orientation field, costs as much as a
+        sixteenth of the frame, and painted box by box the boxes had to be merged freely):
+        a slow shot costs a fraction of a painting."""
         from ..strokes.model import StrokeSet
+        from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
         from ._stroke_video import paint_boxes
 
         h, w = rgb.shape[:2]
@@ -223,17 +226,13 @@ class PaintOver:
         grow = int(2 * radius) + 4
         boxes = [(2 * y0, 2 * x0, min(2 * y1, h), min(2 * x1, w))
                  for y0, x0, y1, x1 in paint_boxes(where, -(-grow // 2), cost=h * w // 64)]
-        parts = []
-        for y0, x0, y1, x1 in boxes:
-            s = self.technique.paint(np.ascontiguousarray(rgb[y0:y1, x0:x1]), self.params,
-                                     seed=rng)
-            if len(s):
-                parts.append(StrokeSet(s.points + np.float32((x0, y0)), s.offsets, s.radius,
-                                       s.color, s.opacity, shape=(h, w), order=s.order,
-                                       id=s.id, curve=s.curve, background=s.background))
-        if not parts:
+        if not boxes:
             return StrokeSet.empty((h, w))
-        return StrokeSet.concatenate(parts, renumber=True)
+        # the boxes painted in one call, packed side by side (:mod:`._mosaic`): the
+        # painter's setup is paid once, not once a box
+        img, places = boxes_picture(rgb, boxes, MOSAIC_PAD)
+        s = self.technique.paint(img, self.params, seed=rng)
+        return unpack_strokes_to_boxes(s, boxes, places, (h, w))
 
     def _step_generic(self, rgb, motion):
         """One frame of a generic painter (see the module): the new strokes kept, the set."""
@@ -270,11 +269,13 @@ class PaintOver:
             new = self._paint_where(rgb, where, rng)
         if len(new):
             small = half_size(new)
-            keep = stroke_tests(small, [hole.astype(np.float32)], [0.0]) | stroke_tests(
-                small, [np.minimum(change, MAX_DIFFERENCE), worse], [tv, margin], 0.25)
+            along = stroke_samples(small)  # the places along each stroke, for both tests
+            keep = stroke_tests(small, [hole.astype(np.float32)], [0.0], along=along) | \
+                stroke_tests(small, [np.minimum(change, MAX_DIFFERENCE), worse], [tv, margin],
+                             0.25, along=along)
             # and it must show the frame under it about as well as the paint there does (a
             # long stroke of the new content must not reach over what is painted right)
-            own, there = stroke_fit(small, lowpass(half, _sigma(False)), err_now)
+            own, there = stroke_fit(small, lowpass(half, _sigma(False)), err_now, along)
             keep &= own <= there + margin
             new = numbered(new.select(keep), self._next_id, self._next_order)
         return live, new, now, half, depicted, (err_then, alpha_then), None
