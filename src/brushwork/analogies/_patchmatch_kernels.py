@@ -23,7 +23,8 @@ Summation stops as soon as the partial sum reaches the best cost so far (early t
 as in Barnes et al. 2009).
 
 Speed: a patch row (one contiguous run of ``(2r+1) nw`` values in both images) is summed in
-SIMD by :func:`_wssd`, an LLVM intrinsic written here whose lanes are added in a fixed order,
+SIMD by :func:`_wssd` (by :func:`_ssd`, without the weights, for a uniform window), an LLVM
+intrinsic written here whose lanes are added in a fixed order,
 so that the cost is the same bits in a kernel compiled now and one loaded from the cache
 (LLVM does not vectorize a float sum itself without 'reassoc', see :mod:`brushwork.jit`).
 The random search is memory-bound: its candidates fall anywhere in the target, and reading
@@ -97,16 +98,14 @@ def _prefetch(typingctx, arr, index):
 LANES = 32  # values of a patch row summed by one call of _wssd
 
 
-@intrinsic
-def _wssd(typingctx, a, ia, b, ib, w, iw, m):
-    """``sum_{l < m} w[iw+l] (a[ia+l] - b[ib+l])^2`` over up to :data:`LANES` consecutive
-    values of three flat float32 arrays, in SIMD: masked vector loads (lanes past *m* are
-    never read), then the lanes added in a fixed tree (16 pairs, 8, 4, 2, 1).  The order of
-    the additions is written out here rather than left to LLVM (which may only reorder a
-    float sum under the 'reassoc' flag, see :mod:`brushwork.jit`), so the result is the same
-    bits however and wherever the kernel is compiled."""
-    if not all(isinstance(t, types.Array) and t.dtype == types.float32 for t in (a, b, w)):
-        return None
+def _row_sum_codegen(weighted: bool):
+    """The LLVM code of :func:`_wssd` (*weighted*) and :func:`_ssd`: masked vector loads of
+    two (or three) flat float32 arrays, lanes past *m* never read, then the lanes added in a
+    fixed tree (16 pairs, 8, 4, 2, 1).  The order of the additions is written out here rather
+    than left to LLVM (which may only reorder a float sum under the 'reassoc' flag, see
+    :mod:`brushwork.jit`), so the result is the same bits however and wherever the kernel is
+    compiled."""
+    arrays = (0, 2, 4) if weighted else (0, 2)
 
     def codegen(context, builder, signature, args):
         f32, i32, i64 = ir.FloatType(), ir.IntType(32), ir.IntType(64)
@@ -116,7 +115,8 @@ def _wssd(typingctx, a, ia, b, ib, w, iw, m):
         load = cgutils.get_or_insert_function(
             builder.module, ir.FunctionType(vf, [ir.PointerType(f32), i32, vb, vf]),
             f"llvm.masked.load.v{half}f32.p0")
-        mm = context.cast(builder, args[6], signature.args[6], types.int32)
+        m = len(arrays) * 2
+        mm = context.cast(builder, args[m], signature.args[m], types.int32)
         lanes = ir.Constant(vi, list(range(half)))
         zero = ir.Constant(vf, [0.0] * half)
 
@@ -128,13 +128,13 @@ def _wssd(typingctx, a, ia, b, ib, w, iw, m):
         def chunk(first):
             mask = builder.icmp_signed("<", lanes, splat(builder.sub(mm, i32(first))))
             vals = []
-            for k in (0, 2, 4):
+            for k in arrays:
                 ary = context.make_array(signature.args[k])(context, builder, args[k])
                 idx = context.cast(builder, args[k + 1], signature.args[k + 1], types.int64)
                 ptr = builder.gep(ary.data, [builder.add(idx, i64(first))])
                 vals.append(builder.call(load, [ptr, i32(4), mask, zero]))
             e = builder.fsub(vals[0], vals[1])
-            return builder.fmul(builder.fmul(e, e), vals[2])
+            return builder.fmul(builder.fmul(e, e), vals[2]) if weighted else builder.fmul(e, e)
 
         v = builder.fadd(chunk(0), chunk(half))
         n = half
@@ -146,7 +146,30 @@ def _wssd(typingctx, a, ia, b, ib, w, iw, m):
             v = builder.fadd(lo, hi)
         return builder.extract_element(v, i32(0))
 
-    return types.float32(a, ia, b, ib, w, iw, m), codegen
+    return codegen
+
+
+def _float32_arrays(*arrays) -> bool:
+    return all(isinstance(t, types.Array) and t.dtype == types.float32 for t in arrays)
+
+
+@intrinsic
+def _wssd(typingctx, a, ia, b, ib, w, iw, m):
+    """``sum_{l < m} w[iw+l] (a[ia+l] - b[ib+l])^2`` over up to :data:`LANES` consecutive
+    values of three flat float32 arrays, in SIMD (:func:`_row_sum_codegen`)."""
+    if not _float32_arrays(a, b, w):
+        return None
+    return types.float32(a, ia, b, ib, w, iw, m), _row_sum_codegen(weighted=True)
+
+
+@intrinsic
+def _ssd(typingctx, a, ia, b, ib, m):
+    """``sum_{l < m} (a[ia+l] - b[ib+l])^2``: :func:`_wssd` with unit weights (a uniform
+    window, whose weight :func:`~.patchmatch.problem` folds into the features): a third
+    fewer loads and one multiply less per lane."""
+    if not _float32_arrays(a, b):
+        return None
+    return types.float32(a, ia, b, ib, m), _row_sum_codegen(weighted=False)
 
 
 @kernel(inline="always")
@@ -162,8 +185,10 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound):
     *sw*, *tw* are the window channels ``(H, W, nw)`` flattened to 1-D, *sp*, *tp* the
     centre-only channels ``(H, W, n_pt)``, all already scaled by the square roots of their
     weights; *g* is the ``(2r+1, (2r+1) * nw)`` window weight of each value of a patch row,
-    flattened.  A patch row is then one contiguous run of ``(2r+1) * nw`` values in both
-    images, summed by :func:`_wssd` (:data:`LANES` values a call), the rows in order.
+    flattened, or empty for a uniform window (its weight is then in *sw* and *tw*).  A patch
+    row is one contiguous run of ``(2r+1) * nw`` values in both images, summed by
+    :func:`_wssd` (:func:`_ssd` for a uniform window; :data:`LANES` values a call), the rows
+    in order.
     Indices into the flat arrays are unsigned: numba gives a signed index a negative-index
     wraparound, a compare and select on every load.
     """
@@ -183,6 +208,7 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound):
         if lb * np.float32(0.9999) >= bound:  # a margin for the rounding of the means
             return lb
     n = (2 * r + 1) * nw
+    unit = g.size == 0  # a uniform window, its weight folded into the features
     if sy >= r and sx >= r and ty >= r and tx >= r and sy + r < hs and sx + r < ws \
             and ty + r < ht and tx + r < wt:  # both windows inside (the common case)
         so = np.uint64(((sy - r) * ws + sx - r) * nw)
@@ -193,7 +219,10 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound):
             row = np.float32(0.0)
             for k in range(0, n, LANES):
                 u = np.uint64(k)
-                row += _wssd(sw, so + u, tw, to + u, g, go + u, min(LANES, n - k))
+                if unit:
+                    row += _ssd(sw, so + u, tw, to + u, min(LANES, n - k))
+                else:
+                    row += _wssd(sw, so + u, tw, to + u, g, go + u, min(LANES, n - k))
             d += row
             if d >= bound:
                 return d
@@ -207,7 +236,7 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound):
             x2 = (yt + _clamp(tx - r + j, wt - 1)) * nw
             for c in range(nw):
                 e = sw[x1 + c] - tw[x2 + c]
-                acc += g[(i * (2 * r + 1) + j) * nw + c] * e * e
+                acc += e * e if unit else g[(i * (2 * r + 1) + j) * nw + c] * e * e
         d += acc
         if d >= bound:
             return d

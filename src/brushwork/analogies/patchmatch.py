@@ -112,8 +112,10 @@ class Problem(NamedTuple):
     ``(H, W, nw)`` flattened to 1-D (``sw``, ``tw``), the centre-only channels
     ``(H, W, n_pt)`` (``sp``, ``tp``), all scaled by the square roots of their weights, the
     window channels' weighted patch means and their spread ``(H, W, nw + 1)`` (``sm``,
-    ``tm``, for a lower bound of the distance; ``(H, W, 0)`` when ``nw`` is 0), the window weight of every value of a patch row, ``(2r+1, (2r+1) nw)``
-    flattened (``g``), the radius ``r`` and ``nw``."""
+    ``tm``, for a lower bound of the distance; ``(H, W, 0)`` when ``nw`` is 0), the window
+    weight of every value of a patch row, ``(2r+1, (2r+1) nw)`` flattened (``g``; empty for a
+    uniform window, whose one weight is folded into ``sw`` and ``tw`` instead), the radius
+    ``r`` and ``nw``."""
 
     sw: np.ndarray
     tw: np.ndarray
@@ -147,6 +149,9 @@ def problem(source: np.ndarray, target: np.ndarray, weights, window_channels: in
     g[win.oy + r, win.ox + r] = win.g
     sm, tm = (_patch_means(rows.reshape(img.shape[:2] + (nw,)), g)
               for rows, img in ((sw, source), (tw, target)))
+    if np.all(win.g == win.g[0]):  # uniform: its one weight goes into the features
+        scale = np.float32(np.sqrt(win.g[0]))
+        return Problem(sw * scale, tw * scale, sp, tp, sm, tm, np.zeros(0, np.float32), r, nw)
     g = np.ascontiguousarray(np.repeat(g, nw, axis=1)).reshape(-1)
     return Problem(sw, tw, sp, tp, sm, tm, g, r, nw)
 
