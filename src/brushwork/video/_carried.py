@@ -33,25 +33,28 @@ Fidelity
 
 Cost
     Carrying must cost less than painting each frame anew (issue 9).  A fresh painting is
-    made only in boxes around the places that need it (appeared content, holes, stale paint),
-    each blob's box grown by twice the largest brush, boxes merged only where their union
-    costs no more than both; at most ``repaint_budget`` of the frame is painted per frame
-    (or a square six growths wide, if larger: small frames), the blobs with the most need
-    first, large boxes cut into tiles.  What does not fit waits: appeared content and holes
-    are remembered (``pending``, carried by the flow), and stale paint not repainted stays
-    worse than its reference, so it comes back by itself.  Stale paint is no reason to
-    paint where it is a speck (a 2 x 2 opening on the half-size grid: a box grown by two
-    brushes around each speck had a fifth of Big Buck Bunny's frame painted every frame for
-    0.4 % of its pixels; a fifteenth without them).  All boxes of a frame are painted in
-    one call of the painter, packed side by side (:mod:`._mosaic`: painted one call a box,
-    12-27 boxes a frame cost a whole painting in the painters' setup), ink painters' too
-    (their hatching's tone is local: the painter blurs the luma by a few pixels).  The
-    fresh paintings are made with flat layer renders (the strokes are rendered textured in
-    the frame) and their error maps from the painter's own picture where it has one.  Strokes covered twice over
-    by later ones are dropped (paint-over's depth peeling, on the half-size canvas) whenever
-    the set has grown by half: the set stays about a painting's size and the render does not
-    pay for buried paint.  The maps behind the decisions (errors, coverage) are made on the
-    half-size grid, and the blurs by brush size once per frame, at a reduced size.
+    made only in boxes around the places that need it (appeared content, holes, stale
+    paint), each blob's box grown by twice the largest brush and 4 px (one brush painted a
+    quarter less, but a Hertzmann stroke born there, cut at the box, was too short to
+    repaint the synthetic occlusion of tests/video), boxes merged only where their union
+    costs no more than both; at most ``repaint_budget`` of the frame is painted per frame (or a
+    square six growths wide, if larger: small frames), the blobs with the most need first,
+    large boxes cut into tiles.  What does not fit waits: appeared content and holes are
+    remembered (``pending``, carried by the flow), and stale paint not repainted stays worse
+    than its reference, so it comes back by itself.  Stale paint is no reason to paint where
+    it is a speck (a 2 x 2 opening on the half-size grid: a box around each speck had a
+    fifth of Big Buck Bunny's frame painted every frame for 0.4 % of its pixels; a
+    fifteenth without them).  All boxes of a frame are painted in one call of the painter,
+    packed side by side (:mod:`._mosaic`: painted one call a box, 12-27 boxes a frame cost
+    a whole painting in the painters' setup), ink painters' too (their hatching's tone is
+    local: the painter blurs the luma by a few pixels).  The fresh paintings are made with
+    flat layer renders (the strokes are rendered textured in the frame) and their error
+    maps from the painter's own picture where it has one.  Strokes covered twice over by
+    later ones are dropped (paint-over's depth peeling, on the half-size canvas) whenever
+    the set has grown by half: the set stays about a painting's size and the render does
+    not pay for buried paint.  The maps behind the decisions (errors, coverage) are made on
+    the half-size grid, and the blurs by brush size once per frame, sampled at a reduced
+    size.
 """
 
 from __future__ import annotations

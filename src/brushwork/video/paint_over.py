@@ -225,7 +225,7 @@ class PaintOver:
         radius = float(self.strokes.radius.max()) if len(self.strokes) else 8.0
         grow = int(2 * radius) + 4
         boxes = [(2 * y0, 2 * x0, min(2 * y1, h), min(2 * x1, w))
-                 for y0, x0, y1, x1 in paint_boxes(where, -(-grow // 2), cost=h * w // 64)]
+                 for y0, x0, y1, x1 in paint_boxes(where, -(-grow // 2))]
         if not boxes:
             return StrokeSet.empty((h, w))
         # the boxes painted in one call, packed side by side (:mod:`._mosaic`): the
