@@ -306,14 +306,16 @@ def thin_out(xy: np.ndarray, distance: float, rng) -> np.ndarray:
     pairs = cKDTree(xy).query_pairs(distance * (1.0 - 1e-5), output_type="ndarray")
     if not len(pairs):
         return keep
+    from . import _stroke_video_kernels as K
+
     rank = rng.permutation(len(xy))
     both = np.concatenate([pairs, pairs[:, ::-1]])
     both = both[np.argsort(both[:, 0], kind="stable")]
     starts = np.searchsorted(both[:, 0], np.arange(len(xy) + 1))
     involved = np.unique(pairs)
-    for i in involved[np.argsort(rank[involved])].tolist():
-        if keep[both[starts[i]:starts[i + 1], 1]].any():
-            keep[i] = False
+    K.thin_in_order(np.ascontiguousarray(involved[np.argsort(rank[involved])], np.int64),
+                    np.ascontiguousarray(starts, np.int64),
+                    np.ascontiguousarray(both[:, 1], np.int64), keep)
     return keep
 
 

@@ -5,6 +5,8 @@
   version (reshape, float64 copy, a mask of the inside test, the areas) cost 3-4 ms per call
   for 40 000 triangles at 640 x 272, and Litwinowicz's births call it once per subdivision
   pass and layer.
+- :func:`thin_in_order`: the deaths by density of :func:`~._stroke_video.thin_out`, the
+  points visited in their random order.
 
 Nothing here checks its arguments.
 """
@@ -42,3 +44,17 @@ def big_centroids(tri, w, h, min_area, out):
             out[k, 1] = (y0 + y1 + y2) / 3.0
             k += 1
     return k
+
+
+@kernel
+def thin_in_order(order, starts, neighbours, keep):
+    """Death by density in a given order: point ``order[k]`` dies (``keep`` set False) when
+    one of its neighbours ``neighbours[starts[i]:starts[i + 1]]`` is still alive when its
+    turn comes (the loop of :func:`~._stroke_video.thin_out`, one compiled pass: in Python it
+    cost 3-7 ms a frame and layer for a painting's thousands of close pairs)."""
+    for k in range(order.shape[0]):
+        i = order[k]
+        for j in range(starts[i], starts[i + 1]):
+            if keep[neighbours[j]]:
+                keep[i] = False
+                break
