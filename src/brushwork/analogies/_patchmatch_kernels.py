@@ -27,12 +27,16 @@ SIMD by :func:`_wssd` (by :func:`_ssd`, without the weights, for a uniform windo
 intrinsic written here whose lanes are added in a fixed order,
 so that the cost is the same bits in a kernel compiled now and one loaded from the cache
 (LLVM does not vectorize a float sum itself without 'reassoc', see :mod:`brushwork.jit`).
-The random search is memory-bound: its candidates fall anywhere in the target, and reading
-their lower bounds was two thirds of its time.  It therefore runs a block's row of pixels in
-passes (:func:`_search`): draw every candidate and prefetch its bound's cache line
+The random search's candidates fall anywhere in the target, and reading their lower bounds
+was two thirds of its time.  It therefore runs a block's row of pixels in passes
+(:func:`_search`): draw every candidate and prefetch its bound's cache line
 (:func:`_prefetch`), then compute the bounds, then measure; the field is the same as measuring
 each pixel's candidates as soon as they are drawn.  (Prefetching the patches of the
-candidates that pass their bound as well was slower: some 16 lines each.)
+candidates that pass their bound as well was slower: some 16 lines each.)  What is left is
+arithmetic, not memory (a target small enough for the L2 cache costs the same per
+candidate): the patch sums of the candidates that pass their bound, 2.3-2.8 a pixel and
+iteration at 640x480 (mostly those within 4 pixels of the match), which nearly all run to
+the last row.
 
 Races: a sweep updates the field in place, but each of its tasks (a row, or a block of columns)
 reads and writes only its own pixels, so the result does not depend on how tasks are shared
@@ -95,17 +99,20 @@ def _prefetch(typingctx, arr, index):
     return types.void(arr, index), codegen
 
 
-LANES = 32  # values of a patch row summed by one call of _wssd
+LANES = 32  # values of a patch row summed by one vector load of each array (two halves)
 
 
-def _row_sum_codegen(weighted: bool):
-    """The LLVM code of :func:`_wssd` (*weighted*) and :func:`_ssd`: masked vector loads of
-    two (or three) flat float32 arrays, lanes past *m* never read, then the lanes added in a
-    fixed tree (16 pairs, 8, 4, 2, 1).  The order of the additions is written out here rather
-    than left to LLVM (which may only reorder a float sum under the 'reassoc' flag, see
-    :mod:`brushwork.jit`), so the result is the same bits however and wherever the kernel is
-    compiled."""
-    arrays = (0, 2, 4) if weighted else (0, 2)
+def _rows_codegen(rows: int, weighted: bool):
+    """The LLVM code of the row sums (:func:`_wssd`, :func:`_ssd` and their k-row forms):
+    *rows* patch rows of up to :data:`LANES` values, row j at ``ia + j sa`` in *a* and
+    ``ib + j sb`` in *b* (and ``iw + j sw`` in the weights *w* when *weighted*), each read as
+    two 16-lane masked vector loads (lanes past *m* are never read).  Each lane is summed over
+    the rows in order, then the lanes are added in a fixed tree (16 pairs, 8, 4, 2, 1): one
+    horizontal sum, the long chain of dependent steps, for *rows* rows.  The order of the
+    additions is written out here rather than left to LLVM (which may only reorder a float
+    sum under the 'reassoc' flag, see :mod:`brushwork.jit`), so the result is the same bits
+    however and wherever the kernel is compiled."""
+    n_arr = 3 if weighted else 2
 
     def codegen(context, builder, signature, args):
         f32, i32, i64 = ir.FloatType(), ir.IntType(32), ir.IntType(64)
@@ -115,8 +122,15 @@ def _row_sum_codegen(weighted: bool):
         load = cgutils.get_or_insert_function(
             builder.module, ir.FunctionType(vf, [ir.PointerType(f32), i32, vb, vf]),
             f"llvm.masked.load.v{half}f32.p0")
-        m = len(arrays) * 2
-        mm = context.cast(builder, args[m], signature.args[m], types.int32)
+
+        def arg(k, ty=types.int64):
+            return context.cast(builder, args[k], signature.args[k], ty)
+
+        mm = arg(2 * n_arr, types.int32)
+        datas = [context.make_array(signature.args[2 * k])(context, builder, args[2 * k]).data
+                 for k in range(n_arr)]
+        offsets = [arg(2 * k + 1) for k in range(n_arr)]
+        strides = [arg(2 * n_arr + 1 + k) for k in range(n_arr)] if rows > 1 else []
         lanes = ir.Constant(vi, list(range(half)))
         zero = ir.Constant(vf, [0.0] * half)
 
@@ -125,18 +139,24 @@ def _row_sum_codegen(weighted: bool):
             return builder.shuffle_vector(one, ir.Constant(vi, ir.Undefined),
                                           ir.Constant(ir.VectorType(i32, half), [0] * half))
 
-        def chunk(first):
-            mask = builder.icmp_signed("<", lanes, splat(builder.sub(mm, i32(first))))
-            vals = []
-            for k in arrays:
-                ary = context.make_array(signature.args[k])(context, builder, args[k])
-                idx = context.cast(builder, args[k + 1], signature.args[k + 1], types.int64)
-                ptr = builder.gep(ary.data, [builder.add(idx, i64(first))])
-                vals.append(builder.call(load, [ptr, i32(4), mask, zero]))
-            e = builder.fsub(vals[0], vals[1])
-            return builder.fmul(builder.fmul(e, e), vals[2]) if weighted else builder.fmul(e, e)
+        masks = [builder.icmp_signed("<", lanes, splat(builder.sub(mm, i32(first))))
+                 for first in (0, half)]
 
-        v = builder.fadd(chunk(0), chunk(half))
+        def row_lanes(at):
+            out = []
+            for mask, first in zip(masks, (0, half)):
+                vals = [builder.call(load, [builder.gep(data, [builder.add(o, i64(first))]),
+                                            i32(4), mask, zero])
+                        for data, o in zip(datas, at)]
+                e = builder.fsub(vals[0], vals[1])
+                sq = builder.fmul(e, e)
+                out.append(builder.fmul(sq, vals[2]) if weighted else sq)
+            return builder.fadd(*out)
+
+        v = row_lanes(offsets)
+        for _ in range(rows - 1):
+            offsets = [builder.add(o, st) for o, st in zip(offsets, strides)]
+            v = builder.fadd(v, row_lanes(offsets))
         n = half
         while n > 1:
             n //= 2
@@ -153,23 +173,61 @@ def _float32_arrays(*arrays) -> bool:
     return all(isinstance(t, types.Array) and t.dtype == types.float32 for t in arrays)
 
 
-@intrinsic
-def _wssd(typingctx, a, ia, b, ib, w, iw, m):
-    """``sum_{l < m} w[iw+l] (a[ia+l] - b[ib+l])^2`` over up to :data:`LANES` consecutive
-    values of three flat float32 arrays, in SIMD (:func:`_row_sum_codegen`)."""
-    if not _float32_arrays(a, b, w):
-        return None
-    return types.float32(a, ia, b, ib, w, iw, m), _row_sum_codegen(weighted=True)
+def _weighted_rows(rows: int):
+    """``_wssd{rows}(a, ia, b, ib, w, iw, m[, sa, sb, sw])``: ``sum_j sum_{l < m}
+    w[iw + j sw + l] (a[ia + j sa + l] - b[ib + j sb + l])^2`` over *rows* rows
+    (:func:`_rows_codegen`)."""
+    if rows == 1:
+        def typer(typingctx, a, ia, b, ib, w, iw, m):
+            if _float32_arrays(a, b, w):
+                return types.float32(a, ia, b, ib, w, iw, m), _rows_codegen(1, True)
+    else:
+        def typer(typingctx, a, ia, b, ib, w, iw, m, sa, sb, sw):
+            if _float32_arrays(a, b, w):
+                return (types.float32(a, ia, b, ib, w, iw, m, sa, sb, sw),
+                        _rows_codegen(rows, True))
+    return intrinsic(typer)
 
 
-@intrinsic
-def _ssd(typingctx, a, ia, b, ib, m):
-    """``sum_{l < m} (a[ia+l] - b[ib+l])^2``: :func:`_wssd` with unit weights (a uniform
-    window, whose weight :func:`~.patchmatch.problem` folds into the features): a third
-    fewer loads and one multiply less per lane."""
-    if not _float32_arrays(a, b):
-        return None
-    return types.float32(a, ia, b, ib, m), _row_sum_codegen(weighted=False)
+def _unit_rows(rows: int):
+    """``_ssd{rows}(a, ia, b, ib, m[, sa, sb])``: the same with unit weights (a uniform window,
+    whose weight :func:`~.patchmatch.problem` folds into the features): a third fewer loads
+    and one multiply less per lane."""
+    if rows == 1:
+        def typer(typingctx, a, ia, b, ib, m):
+            if _float32_arrays(a, b):
+                return types.float32(a, ia, b, ib, m), _rows_codegen(1, False)
+    else:
+        def typer(typingctx, a, ia, b, ib, m, sa, sb):
+            if _float32_arrays(a, b):
+                return types.float32(a, ia, b, ib, m, sa, sb), _rows_codegen(rows, False)
+    return intrinsic(typer)
+
+
+_wssd, _wssd2, _wssd3, _wssd4 = (_weighted_rows(k) for k in (1, 2, 3, 4))
+_ssd, _ssd2, _ssd3, _ssd4 = (_unit_rows(k) for k in (1, 2, 3, 4))
+ROW_GROUP = 4  # patch rows summed between two early-termination tests
+
+
+@kernel(inline="always")
+def _row_group(sw, so, tw, to, g, go, n, k, ss, st, un, unit):
+    """The sum of *k* (1..:data:`ROW_GROUP`) patch rows of *n* <= :data:`LANES` values from
+    the flat offsets *so*, *to* (and *go* in the weights), rows *ss*, *st* (*un*) apart."""
+    if unit:
+        if k == 4:
+            return _ssd4(sw, so, tw, to, n, ss, st)
+        if k == 3:
+            return _ssd3(sw, so, tw, to, n, ss, st)
+        if k == 2:
+            return _ssd2(sw, so, tw, to, n, ss, st)
+        return _ssd(sw, so, tw, to, n)
+    if k == 4:
+        return _wssd4(sw, so, tw, to, g, go, n, ss, st, un)
+    if k == 3:
+        return _wssd3(sw, so, tw, to, g, go, n, ss, st, un)
+    if k == 2:
+        return _wssd2(sw, so, tw, to, g, go, n, ss, st, un)
+    return _wssd(sw, so, tw, to, g, go, n)
 
 
 @kernel(inline="always")
@@ -186,9 +244,11 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound):
     centre-only channels ``(H, W, n_pt)``, all already scaled by the square roots of their
     weights; *g* is the ``(2r+1, (2r+1) * nw)`` window weight of each value of a patch row,
     flattened, or empty for a uniform window (its weight is then in *sw* and *tw*).  A patch
-    row is one contiguous run of ``(2r+1) * nw`` values in both images, summed by
-    :func:`_wssd` (:func:`_ssd` for a uniform window; :data:`LANES` values a call), the rows
-    in order.
+    row is one contiguous run of ``(2r+1) * nw`` values in both images; rows of up to
+    :data:`LANES` values are summed :data:`ROW_GROUP` at a time (:func:`_row_group`), the
+    bound tested after each group (a 7x7 window: after 4 rows and at the end; 20 % less time
+    than a test after every row, whose horizontal sums were the long chain), longer rows one
+    by one.
     Indices into the flat arrays are unsigned: numba gives a signed index a negative-index
     wraparound, a compare and select on every load.
     """
@@ -215,7 +275,16 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound):
         to = np.uint64(((ty - r) * wt + tx - r) * nw)
         ss, st, un = np.uint64(ws * nw), np.uint64(wt * nw), np.uint64(n)
         go = np.uint64(0)
-        for i in range(2 * r + 1):
+        if n <= LANES:  # rows summed ROW_GROUP at a time, tested after each group
+            for i in range(0, 2 * r + 1, ROW_GROUP):
+                k = min(ROW_GROUP, 2 * r + 1 - i)
+                d += _row_group(sw, so, tw, to, g, go, n, k, ss, st, un, unit)
+                if d >= bound:
+                    return d
+                kk = np.uint64(k)
+                so, to, go = so + ss * kk, to + st * kk, go + un * kk
+            return d
+        for i in range(2 * r + 1):  # long rows: LANES values a call, tested after each row
             row = np.float32(0.0)
             for k in range(0, n, LANES):
                 u = np.uint64(k)
