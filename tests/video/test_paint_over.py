@@ -307,3 +307,21 @@ def test_generic_painters_are_coherent_on_real_footage(carphone, name):
     e_per = coherence(frames, outs[0], motions=motions).warping_error
     e = coherence(frames, outs[1], motions=motions).warping_error
     assert e < e_per / 3, (e, e_per)
+
+
+@pytest.mark.parametrize("name", ["hertzmann", "haeberli"])
+def test_pruning_drops_covered_strokes_and_opens_no_bare_pixel(name):
+    tech = registry.get_technique(name)
+    s = stylizer(tech, seed=2)
+    s.reset(textured())
+    # a painting over itself: the first copy is covered by the second almost everywhere
+    twice = StrokeSet.concatenate([s.strokes, s.strokes.replace(
+        id=s.strokes.id + int(s.strokes.id.max()) + 1,
+        order=s.strokes.order + float(s.strokes.order.max()) + 1.0)])
+    if name == "hertzmann":
+        bare = lambda strokes: s._bare(strokes)[0]  # noqa: E731
+    else:
+        bare = lambda strokes: s._raster(strokes).alpha < 0.5  # noqa: E731
+    kept, pruned = s._prune(twice, bare(twice))
+    assert pruned and len(kept) < len(twice)
+    assert not (bare(kept) & ~bare(twice)).any()

@@ -341,14 +341,20 @@ class PaintOver:
             lost = (self._raster(live.select(~hidden)).alpha < 0.5) & ~bare
             lost = lost.repeat(2, axis=0).repeat(2, axis=1)[:live.shape[0], :live.shape[1]]
         if lost.any():
-            ys, xs = np.nonzero(lost)
+            import cv2
+
+            # a hidden stroke stays if its box (x0 <= x + 1/2, x1 >= x - 1/2, the same in y)
+            # holds a lost pixel: the lost pixels counted in each box by an integral image
+            # (the pixels against every box cost half a second a prune on 20 000 strokes)
             idx = np.flatnonzero(hidden)
             box = live.bounds()[idx].astype(np.float64)
-            back = np.zeros(idx.size, bool)
-            for k in range(0, xs.size, 256):
-                x, y = xs[None, k:k + 256] + 0.0, ys[None, k:k + 256] + 0.0
-                back |= ((box[:, :1] <= x + 0.5) & (box[:, 2:3] >= x - 0.5) &
-                         (box[:, 1:2] <= y + 0.5) & (box[:, 3:] >= y - 0.5)).any(axis=1)
+            h, w = lost.shape
+            x0 = np.clip(np.ceil(box[:, 0] - 0.5), 0, w).astype(np.intp)
+            x1 = np.clip(np.floor(box[:, 2] + 0.5) + 1, x0, w).astype(np.intp)
+            y0 = np.clip(np.ceil(box[:, 1] - 0.5), 0, h).astype(np.intp)
+            y1 = np.clip(np.floor(box[:, 3] + 0.5) + 1, y0, h).astype(np.intp)
+            ii = cv2.integral(lost.astype(np.uint8))
+            back = (ii[y1, x1] - ii[y0, x1] - ii[y1, x0] + ii[y0, x0]) > 0
             hidden[idx[back]] = False
         return live.select(~hidden), True
 
