@@ -61,6 +61,7 @@ from ..strokes.litwinowicz import (LitwinowiczParams, grow_strokes, seed_grid,
                                    stroke_colors, stroke_directions, stroke_fields)
 from ..strokes.model import StrokeSet
 from ._carried import CarriedPopulation
+from ._paint_over_strokes import move_points
 from ._stroke_video import (StrokeMotionParams, StrokeVideo, age_and_fade, fade_factor, fill_in,
                             fresh_keys, half_size, join_columns, take_columns, thin_out,
                             underpainting)
@@ -173,7 +174,8 @@ class GrownPopulation:
     def advance(self, frame, motion, rng, seed) -> None:
         cols = self.cols
         h, w = self.shape
-        xy, vis = motion.move_points(np.stack([cols["x"], cols["y"]], axis=1))
+        # (the flow sampled by OpenCV's remap: several times faster on a painting's centres)
+        xy, vis = move_points(motion, np.stack([cols["x"], cols["y"]], axis=1))
         cols["x"], cols["y"] = xy[:, 0], xy[:, 1]
         inside = (xy[:, 0] >= 0) & (xy[:, 0] <= w - 1) & (xy[:, 1] >= 0) & (xy[:, 1] <= h - 1)
         xy = xy.astype(np.float64)
