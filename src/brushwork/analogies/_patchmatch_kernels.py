@@ -236,9 +236,10 @@ def _clamp(v, hi):
 
 
 @kernel(inline="always")
-def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound):
+def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound, bounded=False):
     """The distance above between source (sy, sx) and target (ty, tx), or a value >= *bound*
-    as soon as the partial sum reaches it.
+    as soon as the partial sum reaches it.  *bounded*: the caller has already found the lower
+    bound of :func:`_bound` below *bound* (the random search), so it is not computed again.
 
     *sw*, *tw* are the window channels ``(H, W, nw)`` flattened to 1-D, *sp*, *tp* the
     centre-only channels ``(H, W, n_pt)``, all already scaled by the square roots of their
@@ -260,7 +261,7 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound):
         d += e * e
     if d >= bound or nw == 0:
         return d
-    if bound < np.inf:  # a lower bound first: the means' and spreads' share (see _bound)
+    if bound < np.inf and not bounded:  # a lower bound first: means and spreads (_bound)
         lb = d
         for c in range(nw + 1):
             e = sm[sy, sx, c] - tm[ty, tx, c]
@@ -359,10 +360,10 @@ def _bound(sp, tp, sm, tm, sy, sx, ty, tx):
 
 
 @kernel(inline="always")
-def _try(sw, tw, sp, tp, sm, tm, g, r, nw, y, x, cx, cy, best, bx, by):
+def _try(sw, tw, sp, tp, sm, tm, g, r, nw, y, x, cx, cy, best, bx, by, bounded=False):
     """``(best, bx, by)`` after measuring the target (cx, cy) for the source pixel (y, x)
-    against the best so far."""
-    d = patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, y, x, cy, cx, best)
+    against the best so far (*bounded*: see :func:`patch_cost`)."""
+    d = patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, y, x, cy, cx, best, bounded)
     if d < best:
         return d, cx, cy
     return best, bx, by
@@ -438,7 +439,7 @@ def _search(sw, tw, sp, tp, sm, tm, g, r, nw, nnf, cost, y, x0, x1, search_radiu
             cx, cy = cand[j, i, 0], cand[j, i, 1]
             if lbs[j, i] * np.float32(0.9999) < best and (cx != bx or cy != by):
                 best, bx, by = _try(sw, tw, sp, tp, sm, tm, g, r, nw, y, x, cx, cy, best, bx,
-                                    by)
+                                    by, True)
         nnf[y, x, 0], nnf[y, x, 1], cost[y, x] = bx, by, best
 
 
