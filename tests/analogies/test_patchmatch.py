@@ -129,3 +129,33 @@ def test_bad_arguments_say_what_is_wrong(pair):
         nearest_neighbour_field(b, a, patch_radius=-1)
     with pytest.raises(InputError, match="initial field"):
         nearest_neighbour_field(b, a, initial=np.zeros((3, 3, 2), np.int32))
+
+
+@pytest.mark.parametrize("sigma", [None, 1.5])
+def test_the_means_and_spreads_bound_never_exceeds_the_distance(pair, sigma):
+    """The random search skips a candidate on a lower bound of its distance (means and spreads
+    of the weighted window, _bound): it must hold for every pair, with channel weights, for a
+    uniform window (whose weight is folded into the features) and a Gaussian one; and the
+    patch statistics are those of the brute-force reference's clamped windows."""
+    from brushwork.analogies import _patchmatch_kernels as K
+    from brushwork.analogies.patchmatch import features, problem, window
+
+    b, a = pair
+    w = [1.0, 2.0, 0.5]
+    win = window(2, sigma)
+    prob = problem(features(b, name="b"), features(a, name="a"), w, None, win)
+    rng = np.random.default_rng(3)
+    nnf = np.stack([rng.integers(0, a.shape[1], b.shape[:2]),
+                    rng.integers(0, a.shape[0], b.shape[:2])], axis=-1).astype(np.int32)
+    cost = np.empty(b.shape[:2], np.float32)
+    K.evaluate(*prob, nnf, cost)
+    lb = (prob.sm - prob.tm[nnf[..., 1], nnf[..., 0]]) ** 2
+    assert (lb.sum(axis=2) * 0.9999 <= cost + 1e-7).all()
+    # the statistics against NumPy: weighted means and spread over clamped windows
+    y, x = 0, 5  # a window crossing the border
+    ys = np.clip(y + win.oy, 0, b.shape[0] - 1)
+    xs = np.clip(x + win.ox, 0, b.shape[1] - 1)
+    patch = b[ys, xs].astype(np.float64) * np.sqrt(w)
+    mean = (win.g[:, None] * patch).sum(axis=0)
+    spread = np.sqrt((win.g[:, None] * (patch - mean) ** 2).sum())
+    np.testing.assert_allclose(prob.sm[y, x], [*mean, spread], rtol=1e-5, atol=1e-6)
