@@ -47,10 +47,10 @@ __all__ = ["StrokeMotionParams", "StrokeVideo", "anchors", "carry_strokes",
            "sample_colors", "recolor", "path_errors", "half_size", "paint_boxes", "path_lengths", "share_on", "thin_out", "fill_in", "big_triangles", "Triangulation",
            "underpainting",
            "fresh_keys", "rng_state", "rng_from_state", "pack_strokes", "unpack_strokes",
-           "median_spacing", "take_columns", "join_columns", "without_specks"]
+           "median_spacing", "take_columns", "join_columns", "without_specks", "BOX_COST"]
 
 _FIELDS = ("points", "offsets", "radius", "color", "opacity", "order", "id", "curve")
-_BOX_COST = 1024  # px: what painting one more box costs beyond its area (the painter's setup)
+BOX_COST = 1024  # px: what painting one more box costs beyond its area (the painter's setup)
 
 
 class StrokeMotionParams(Params):
@@ -148,7 +148,7 @@ def path_errors(lowpass, strokes: StrokeSet, samples=None) -> np.ndarray:
 
 
 def paint_boxes(mask: np.ndarray, grow: int, whole: float = 0.6, budget: float = 1.0,
-                cost: int = _BOX_COST, urgent=None) -> list[tuple[int, int, int, int]]:
+                cost: int = BOX_COST, urgent=None) -> list[tuple[int, int, int, int]]:
     """``(y0, x0, y1, x1)`` boxes covering the blobs of *mask*, each grown by *grow* pixels,
     overlapping ones merged where their union is not larger than both plus *cost* pixels (a
     box has a cost of its own: the painter's setup); the whole frame when they cover more

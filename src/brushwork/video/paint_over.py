@@ -216,18 +216,36 @@ class PaintOver:
         both, the whole frame when they cover most of it), all painted in one call
         (:mod:`._mosaic`: a painter's setup, its orientation field, costs as much as a
         sixteenth of the frame, and painted box by box the boxes had to be merged freely):
-        a slow shot costs a fraction of a painting."""
+        a slow shot costs a fraction of a painting.
+
+        Line art keeps its boxes merged freely and painted one by one: they are few, so the
+        mosaic saves little, and it changed which hatching a region gets for no better
+        (stale share after the occlusion clip's occluder, seeds 1-3: 0.188, 0.146, 0.144
+        with it, 0.166, 0.152, 0.157 without; bar 0.18)."""
         from ..strokes.model import StrokeSet
         from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
-        from ._stroke_video import paint_boxes
+        from ._stroke_video import BOX_COST, paint_boxes
 
         h, w = rgb.shape[:2]
         radius = float(self.strokes.radius.max()) if len(self.strokes) else 8.0
         grow = int(2 * radius) + 4
         boxes = [(2 * y0, 2 * x0, min(2 * y1, h), min(2 * x1, w))
-                 for y0, x0, y1, x1 in paint_boxes(where, -(-grow // 2))]
+                 for y0, x0, y1, x1 in paint_boxes(where, -(-grow // 2),
+                                                   cost=h * w // 64 if self._ink else BOX_COST)]
         if not boxes:
             return StrokeSet.empty((h, w))
+        if self._ink:
+            parts = []
+            for y0, x0, y1, x1 in boxes:
+                s = self.technique.paint(np.ascontiguousarray(rgb[y0:y1, x0:x1]), self.params,
+                                         seed=rng)
+                if len(s):
+                    parts.append(StrokeSet(s.points + np.float32((x0, y0)), s.offsets,
+                                           s.radius, s.color, s.opacity, shape=(h, w),
+                                           order=s.order, id=s.id, curve=s.curve,
+                                           background=s.background))
+            return StrokeSet.concatenate(parts, renumber=True) if parts else \
+                StrokeSet.empty((h, w))
         # the boxes painted in one call, packed side by side (:mod:`._mosaic`): the
         # painter's setup is paid once, not once a box
         img, places = boxes_picture(rgb, boxes, MOSAIC_PAD)
