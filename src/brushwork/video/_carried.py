@@ -37,9 +37,9 @@ Cost
     paint), each blob's box grown by twice the largest brush and 4 px (one brush painted a
     quarter less, but a Hertzmann stroke born there, cut at the box, was too short to
     repaint the synthetic occlusion of tests/video), boxes merged only where their union
-    costs no more than both; at most ``repaint_budget`` of the frame is painted per frame (or a
-    square six growths wide, if larger: small frames), the blobs with the most need first,
-    large boxes cut into tiles.  What does not fit waits: appeared content and holes are
+    costs no more than both; at most ``repaint_budget`` of the frame is painted per frame
+    (or a square six growths wide, if larger: small frames), the blobs with the most need
+    first, large boxes cut into tiles.  What does not fit waits: appeared content and holes are
     remembered (``pending``, carried by the flow), and stale paint not repainted stays worse
     than its reference, so it comes back by itself.  Stale paint is no reason to paint where
     it is a speck (a 2 x 2 opening on the half-size grid: a box around each speck had a
@@ -302,7 +302,8 @@ class CarriedPopulation:
         appeared = _appeared(valid)
         # (stale paint: its specks left out, see the module's Cost)
         urgent = appeared | holes | pending
-        fresh, err_fresh, painted = self._fresh(frame, seed, urgent | without_specks(worse), urgent)
+        fresh, err_fresh, painted = self._fresh(frame, seed, urgent | without_specks(worse),
+                                                urgent)
         replace = worse & (err_now - err_fresh > margin)
         dying |= alive & (share_on(self.base, _full_size(replace, self.shape)) > 0.25)
         drop = age_and_fade(cols, dying, self.fade_frames) | ~inside
