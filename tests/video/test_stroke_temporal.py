@@ -273,3 +273,14 @@ def test_a_killed_render_resumes_to_the_same_frames(bbb, tmp_path, method):
     assert len(a) == len(b) == 10
     for x, y in zip(a, b):
         assert np.array_equal(read_image(x), read_image(y))
+
+
+@pytest.mark.parametrize("method", ["hays-essa", "litwinowicz", "paint-over"])
+def test_a_blank_frame_without_strokes_is_carried_through(method):
+    """Pen and ink draws no line on white paper: a set of no strokes goes through the flow
+    (OpenCV's remap, which samples the flow at the control points, refuses an empty map)."""
+    white = np.ones((H, W, 3), np.float32)
+    assert not len(registry.get_technique("pen-and-ink").paint(white, seed=3))
+    out = run(make(method, "pen-and-ink"), [white] * 3,
+              [Motion.translation(H, W, 1.0, 0.0)] * 3)
+    assert all(np.allclose(o, 1.0) for o in out)

@@ -90,6 +90,8 @@ def move_points(motion, points) -> tuple[np.ndarray, np.ndarray]:
     p = np.asarray(points, dtype=np.float32).reshape(-1, 2)
     h, w = motion.shape
     n = len(p)
+    if not n:  # (remap refuses an empty map)
+        return p.copy(), np.zeros(0, bool)
     x = np.clip(p[:, 0], 0, w - 1)
     y = np.clip(p[:, 1], 0, h - 1)
     cols = 1024  # remap's maps must be below 32767 on a side
