@@ -18,7 +18,7 @@ import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).parent))
 sys.path.insert(0, str(pathlib.Path(__file__).parents[1] / "tests"))  # helpers.clip
-from run import photo  # noqa: E402
+from run import photo, stolen  # noqa: E402
 
 from brushwork.analogies import brute_force_field, nearest_neighbour_field  # noqa: E402
 
@@ -72,19 +72,22 @@ def _keyframe_case():
             None, None)
 
 
-def _timed(fn, repeat: int) -> tuple[float, float]:
-    """Median wall and CPU seconds of *fn* over *repeat* runs (after one warm-up run)."""
+def _timed(fn, repeat: int) -> tuple[float, float, float]:
+    """Median wall and CPU seconds of *fn* over *repeat* runs (after one warm-up run), and
+    the most CPU seconds the hypervisor took from this machine during one of them (a run
+    that lost much took longer for it)."""
     import statistics
     import time
 
     fn()
-    wall, cpu = [], []
+    wall, cpu, lost = [], [], []
     for _ in range(repeat):
-        t, c = time.perf_counter(), time.process_time()
+        t, c, s = time.perf_counter(), time.process_time(), stolen()
         fn()
         wall.append(time.perf_counter() - t)
         cpu.append(time.process_time() - c)
-    return statistics.median(wall), statistics.median(cpu)
+        lost.append(stolen() - s)
+    return statistics.median(wall), statistics.median(cpu), max(lost)
 
 
 def main() -> None:
@@ -103,10 +106,11 @@ def main() -> None:
     for what, size, photo_name, ours, peer_name, peer in cases():
         if args.only and args.only not in what:
             continue
-        wall, cpu = _timed(ours, args.repeat)
-        line = f"{what:58s} {size:9s} {photo_name:20s} ours {wall:8.3f} s (CPU {cpu:7.3f} s)"
+        wall, cpu, lost = _timed(ours, args.repeat)
+        line = (f"{what:58s} {size:9s} {photo_name:20s} ours {wall:8.3f} s (CPU {cpu:7.3f} s, "
+                f"stolen <= {lost:.2f} s)")
         if peer is not None:
-            t_peer, _ = _timed(peer, args.repeat)
+            t_peer, _, _ = _timed(peer, args.repeat)
             line += f"   {peer_name} {t_peer:8.3f} s   ratio {t_peer / wall:7.1f}x"
         print(line, flush=True)
     print(f"load average {os.getloadavg()[0]:.1f} at the end", flush=True)

@@ -31,6 +31,9 @@ import tempfile
 import time
 from pathlib import Path
 
+sys.path.insert(0, str(Path(__file__).parent))
+from run import stolen  # noqa: E402
+
 BIN = Path(sys.executable).with_name("brushwork")
 
 
@@ -60,17 +63,6 @@ def make_clip(folder: Path, shots: int, frames: int, size: tuple[int, int]) -> P
 def command(in_dir: Path, out_dir: Path, how: list[str]) -> list[str]:
     exe = [str(BIN)] if BIN.exists() else [sys.executable, "-m", "brushwork.cli"]
     return [*exe, "-q", "batch", "abstraction:toon", str(in_dir), str(out_dir), "--force", *how]
-
-
-def stolen() -> float:
-    """CPU seconds the hypervisor gave to other guests so far (``steal`` in /proc/stat; 0
-    where there is none): on a virtual machine a run that lost many took longer for it."""
-    try:
-        with open("/proc/stat") as f:
-            fields = f.readline().split()
-        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
-    except (OSError, IndexError, ValueError):
-        return 0.0
 
 
 def run_once(in_dir: Path, out_dir: Path, how: list[str], threads: int | None = None) -> float:

@@ -40,6 +40,17 @@ BIG = {"2048x2048": (2048, 2048)}  # for linear-scaling checks
 PHOTOS = ("astronaut", "coffee")
 
 
+def stolen() -> float:
+    """CPU seconds the hypervisor gave to other guests so far (``steal`` in /proc/stat; 0
+    where there is none): on a virtual machine a run that lost many took longer for it."""
+    try:
+        with open("/proc/stat") as f:
+            fields = f.readline().split()
+        return int(fields[8]) / os.sysconf("SC_CLK_TCK")
+    except (OSError, IndexError, ValueError):
+        return 0.0
+
+
 def photo(name: str, size: tuple[int, int]) -> np.ndarray:
     img = getattr(data, name)()
     return as_float32(cv2.resize(img, size, interpolation=cv2.INTER_AREA))
