@@ -136,3 +136,30 @@ def test_a_cached_kernel_loads_without_numbas_lowering_registries(tmp_path):
     assert "registries []" in second
     assert first.split("registries")[0] == second.split("registries")[0]  # same pixels
     assert "compiled later (3, 1)" in second
+
+
+def test_a_cached_kernel_is_compiled_again_when_a_kernel_it_calls_changes(tmp_path):
+    """numba inlines the kernels a kernel calls; its own cache stamp (its file's time and
+    size) would keep the old callee after an upgrade that changed only the callee's file
+    (jit._stamp_with_dependencies)."""
+    pkg = tmp_path / "brushwork_deptest"  # outside the package: the kernels are the test's
+    pkg.mkdir()
+    (pkg / "__init__.py").write_text("")
+    callee = pkg / "callee.py"
+    callee.write_text("from brushwork.jit import kernel\n\n@kernel\ndef f(x):\n"
+                      "    return x + 1\n")
+    (pkg / "caller.py").write_text("from brushwork.jit import kernel\nfrom .callee import f\n\n"
+                                   "@kernel\ndef g(x):\n    return f(x) * 2\n")
+    code = ("import sys; sys.path.insert(0, sys.argv[1])\n"
+            "from brushwork_deptest.caller import g\nprint(g(10))\n")
+    env = dict(os.environ, NUMBA_CACHE_DIR=str(tmp_path / "cache"))
+
+    def run():
+        return subprocess.run([sys.executable, "-c", code, str(tmp_path)], capture_output=True,
+                              text=True, env=env, timeout=300, check=True).stdout.strip()
+
+    assert run() == "22"
+    assert run() == "22"  # from the cache
+    callee.write_text("from brushwork.jit import kernel\n\n@kernel\ndef f(x):\n"
+                      "    return x + 2\n\n\n")  # another size, whatever the clock says
+    assert run() == "24"

@@ -152,6 +152,9 @@ ALLOCATOR_TUNED = _tune_allocator()
 _FASTMATH = {"nsz", "arcp", "contract", "afn"}
 
 
+_KERNEL_MODULES: set[str] = set()  # the modules that declare kernels with this module's decorators
+
+
 class LazyKernel:
     """A kernel compiled (or loaded from numba's cache) when it is first called.
 
@@ -168,6 +171,7 @@ class LazyKernel:
 
     def __init__(self, fn, options) -> None:
         self.py_func = fn
+        _KERNEL_MODULES.add(fn.__module__)
         self._options = options
         self._dispatcher = None
         functools.update_wrapper(self, fn)
@@ -179,6 +183,7 @@ class LazyKernel:
             with _load_lock:
                 if self._dispatcher is None:
                     dispatcher = numba.njit(**self._options)(self.py_func)
+                    _stamp_with_dependencies(dispatcher, self.py_func)
                     _load_cached(dispatcher)
                     self._dispatcher = dispatcher
                     _bind(self.py_func.__globals__, numba)
@@ -226,6 +231,60 @@ def _load_cached(dispatcher) -> None:
             return load(sig, target_context)
 
     cache.load_overload = load_overload
+
+
+def _kernel_files(namespace: dict) -> set[str]:
+    """The files of the modules whose kernels a module's kernels may call (and numba inline
+    into them): those of the kernels declared here (lazy or bound) found in *namespace*, and
+    of the modules named there that declare kernels, and theirs in turn."""
+    from numba.core.dispatcher import Dispatcher
+
+    files: set[str] = set()
+    seen: set[int] = set()
+
+    def visit(ns: dict) -> None:
+        if id(ns) in seen:
+            return
+        seen.add(id(ns))
+        for value in list(ns.values()):
+            module = None
+            if isinstance(value, (LazyKernel, Dispatcher)) \
+                    and value.py_func.__module__ in _KERNEL_MODULES:
+                module = sys.modules.get(value.py_func.__module__)
+            elif isinstance(value, types.ModuleType) and value.__name__ in _KERNEL_MODULES:
+                module = value
+            if module is not None and getattr(module, "__file__", None):
+                files.add(module.__file__)
+                visit(vars(module))
+
+    visit(namespace)
+    return files
+
+
+def _stamp_with_dependencies(dispatcher, py_func) -> None:
+    """Make the disk cache of *dispatcher* stale when a kernel it calls changes, not only when
+    its own file does.
+
+    numba stamps a cached kernel with its own source file's time and size, but it compiles
+    the kernels it calls *into* it: after an upgrade that changed ``patch_cost`` and not the
+    file of the image-analogy kernels that inline it, those would run the old ``patch_cost``
+    on the new data layout.  The stamp here adds the time and size of every file of
+    :func:`_kernel_files`.  (Plain constants imported from another module are frozen into the
+    code as well and are not covered: kernels take such values as arguments or from their
+    own module.)  Left as numba has it when its cache object lacks the attribute used."""
+    cache_file = getattr(getattr(dispatcher, "_cache", None), "_cache_file", None)
+    own = getattr(cache_file, "_source_stamp", None)
+    if own is None:
+        return
+    deps = []
+    for path in sorted(_kernel_files(py_func.__globals__) - {py_func.__code__.co_filename}):
+        try:
+            st = os.stat(path)
+        except OSError:
+            continue
+        deps.append((os.path.basename(path), st.st_mtime, st.st_size))
+    if deps:
+        cache_file._source_stamp = (own, tuple(deps))
 
 
 _BOUND: set[int] = set()
