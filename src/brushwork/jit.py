@@ -152,7 +152,7 @@ ALLOCATOR_TUNED = _tune_allocator()
 _FASTMATH = {"nsz", "arcp", "contract", "afn"}
 
 
-_KERNEL_MODULES: set[str] = set()  # the modules that declare kernels with this module's decorators
+_KERNEL_MODULES: set[str] = set()  # the modules declaring kernels with the decorators here
 
 
 class LazyKernel:
@@ -215,8 +215,8 @@ def _load_cached(dispatcher) -> None:
     calls into (``rtsys``: allocation, reference counts), which is initialised here.  A
     signature missing from the cache is compiled by numba's compiler, which refreshes the
     contexts itself.  The machine code is the same either way; only what is imported beside it
-    differs.  Left as numba has it when its cache object lacks the private methods used (an
-    other numba version).
+    differs.  Left as numba has it when its cache object lacks the private methods used
+    (another numba version).
     """
     cache = getattr(dispatcher, "_cache", None)
     load = getattr(cache, "_load_overload", None)
