@@ -8,6 +8,7 @@ import os
 import signal
 import subprocess
 import sys
+import textwrap
 import time
 from pathlib import Path
 
@@ -126,3 +127,32 @@ def test_main_puts_the_sigterm_handler_back(tmp_path):
     before = signal.getsignal(signal.SIGTERM)
     assert main(["--version"]) == 0
     assert signal.getsignal(signal.SIGTERM) is before
+
+
+def test_sigterm_in_a_c_callback_still_ends_with_one_line(tmp_path):
+    """A SIGTERM that arrives while C code runs (numba compiling a kernel in a fresh install:
+    LLVM calls back into Python) raises Terminated inside a ctypes callback, where Python
+    drops it and used to print 'Exception ignored on calling ctypes callback function' and a
+    traceback; the command still ends with 143 and its one line."""
+    code = textwrap.dedent("""
+        import ctypes, os, signal, sys, time
+        from brushwork.cli import main as m
+        from brushwork.cli.app import Terminated
+
+        def inside():  # the handler runs here, between bytecodes of the callback
+            os.kill(os.getpid(), signal.SIGTERM)
+            for _ in range(1000):
+                time.sleep(0.001)
+
+        callback = ctypes.CFUNCTYPE(None)(inside)
+        try:
+            with m._sigterm_raises():
+                callback()
+                print("after the callback", file=sys.stderr)
+        except Terminated:
+            print("terminated", file=sys.stderr)
+        """)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                       cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.split() == ["after", "the", "callback", "terminated"], r.stderr

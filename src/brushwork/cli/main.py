@@ -55,14 +55,22 @@ def _sigterm_raises():
         return
     from .app import TERMINATING, Terminated
 
+    previous_hook = sys.unraisablehook
+
+    def unraisable(info):  # SIGTERM during a C callback (numba compiling: LLVM's object cache)
+        if not isinstance(info.exc_value, Terminated):  # is dropped there and re-raised below
+            previous_hook(info)
+
     TERMINATING.clear()
     previous = signal.signal(signal.SIGTERM, _terminate)
+    sys.unraisablehook = unraisable
     try:
         yield
         if TERMINATING.is_set():  # it arrived and was dropped after the last progress report
             raise Terminated
     finally:
         signal.signal(signal.SIGTERM, previous)
+        sys.unraisablehook = previous_hook
 
 
 def _finish_forwarded(outcome) -> int:
