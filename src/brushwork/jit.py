@@ -276,15 +276,21 @@ def _stamp_with_dependencies(dispatcher, py_func) -> None:
     own = getattr(cache_file, "_source_stamp", None)
     if own is None:
         return
-    deps = []
-    for path in sorted(_kernel_files(py_func.__globals__) - {py_func.__code__.co_filename}):
-        try:
-            st = os.stat(path)
-        except OSError:
-            continue
-        deps.append((os.path.basename(path), st.st_mtime, st.st_size))
+    deps = _DEPENDENCY_STAMPS.get(py_func.__module__)
+    if deps is None:  # once per module: its kernels share their globals
+        found = []
+        for path in sorted(_kernel_files(py_func.__globals__) - {py_func.__code__.co_filename}):
+            try:
+                st = os.stat(path)
+            except OSError:
+                continue
+            found.append((os.path.basename(path), st.st_mtime, st.st_size))
+        deps = _DEPENDENCY_STAMPS[py_func.__module__] = tuple(found)
     if deps:
-        cache_file._source_stamp = (own, tuple(deps))
+        cache_file._source_stamp = (own, deps)
+
+
+_DEPENDENCY_STAMPS: dict[str, tuple] = {}  # module -> the stamps of the kernel files it calls
 
 
 _BOUND: set[int] = set()

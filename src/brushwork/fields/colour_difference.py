@@ -13,7 +13,7 @@ import numpy as np
 
 from ..image import REC709
 
-__all__ = ["lowpass", "error_map", "highpass"]
+__all__ = ["lowpass", "error_map", "highpass", "largest_channel"]
 
 
 def lowpass(img: np.ndarray, sigma: float) -> np.ndarray:
@@ -29,8 +29,12 @@ def error_map(original: np.ndarray, stylized: np.ndarray, *, sigma: float = 4.0,
     (RGB frames of one size), both low-passed by *sigma* pixels (*lowpassed*: the original's,
     if already made)."""
     lo = lowpass(original, sigma) if lowpassed is None else lowpassed
-    d = np.abs(lowpass(stylized, sigma) - lo)
-    # the same values as d.max(axis=2), which NumPy reduces 20 times slower over 3 channels
+    return largest_channel(np.abs(lowpass(stylized, sigma) - lo))
+
+
+def largest_channel(d: np.ndarray) -> np.ndarray:
+    """``d.max(axis=-1)`` of a ``(..., 3)`` array: the same values, by two ``np.maximum``
+    (NumPy reduces over a last axis of 3 some 20 times slower)."""
     return np.maximum(np.maximum(d[..., 0], d[..., 1]), d[..., 2])
 
 

@@ -9,6 +9,8 @@ import math
 
 import numpy as np
 
+from ..fields.colour_difference import largest_channel
+
 __all__ = ["MAX_DIFFERENCE", "UNPAINTED", "change_map", "carry_strokes", "hidden_strokes",
            "is_ink", "numbered", "stroke_tests", "half_image", "half_flow", "clip_strokes",
            "stretch", "stroke_fit", "stroke_samples", "move_points"]
@@ -299,8 +301,7 @@ def stroke_fit(strokes, lowpassed, error, along=None) -> tuple[np.ndarray, np.nd
     h, w = error.shape
     ix = np.clip(np.rint(x).astype(np.intp), 0, w - 1)
     iy = np.clip(np.rint(y).astype(np.intp), 0, h - 1)
-    d = np.abs(lowpassed[iy, ix] - strokes.color[sid])
-    own = np.maximum(np.maximum(d[:, 0], d[:, 1]), d[:, 2]).astype(np.float64)  # max(axis=1)
+    own = largest_channel(np.abs(lowpassed[iy, ix] - strokes.color[sid])).astype(np.float64)
     starts = np.searchsorted(sid, np.arange(n))
     counts = np.diff(np.append(starts, len(sid)))
     return (np.add.reduceat(own, starts) / counts,

@@ -38,6 +38,7 @@ from typing import Any
 import numpy as np
 
 from ..errors import InputError
+from ..fields.colour_difference import largest_channel
 from ..image import check_image, to_rgb
 from ..params import Params, param
 from ..strokes.model import StrokeSet
@@ -141,9 +142,8 @@ def path_errors(lowpass, strokes: StrokeSet, samples=None) -> np.ndarray:
         return np.zeros(0)
     c = sample_colors(lowpass, strokes.points) if samples is None else samples
     counts = np.diff(strokes.offsets)
-    d = np.abs(c - np.repeat(strokes.color, counts, axis=0))
-    # the largest channel difference: max(axis=1), which NumPy reduces many times slower
-    err = np.maximum(np.maximum(d[:, 0], d[:, 1]), d[:, 2]).astype(np.float64)
+    err = largest_channel(np.abs(c - np.repeat(strokes.color, counts, axis=0)))
+    err = err.astype(np.float64)
     return np.add.reduceat(err, strokes.offsets[:-1]) / counts
 
 
