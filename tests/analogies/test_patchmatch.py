@@ -59,8 +59,8 @@ def test_channel_weights_and_centre_only_channels_are_honoured(pair):
     full = brute_force_field(b, a, patch_radius=1, weights=w).field
     dropped = brute_force_field(b[..., :2], a[..., :2], patch_radius=1).field
     rg = (b[..., :2], a[..., :2])
-    np.testing.assert_allclose(field_cost(*rg, full, patch_radius=1),
-                               field_cost(*rg, dropped, patch_radius=1), rtol=1e-4, atol=1e-7)
+    np.testing.assert_allclose(field_cost(b, a, full, patch_radius=1, weights=w),
+                               field_cost(*rg, full, patch_radius=1), rtol=1e-6, atol=0)
     assert np.mean((full == dropped).all(axis=2)) > 0.99  # the same matches, but for near ties
     # centre-only channels: the kernel's cost equals the NumPy reference's
     r = nearest_neighbour_field(b, a, patch_radius=2, window_channels=1, weights=[1, 2, 3],
@@ -82,6 +82,45 @@ def test_long_patch_rows_cost_what_the_reference_says(pair):
     ref = brute_force_field(b6, a6, **kw)
     np.testing.assert_allclose(field_cost(b6, a6, ref.field, **kw), ref.cost, rtol=1e-4,
                                atol=1e-7)
+
+
+@pytest.mark.parametrize("channels", [3, 12])  # 12: patch rows of 84 values, three calls
+def test_a_uniform_windows_quantized_distance_is_within_its_rounding_of_the_exact_one(
+        pair, channels):
+    """Uniform windows compare integers ``round(q x)``, ``q = QUANTA / max |x|``: each of the
+    two values of a difference is off by at most 1 / (2q), so each squared difference by at
+    most ``2 |s - t| / q + 1 / q^2``; the distance (weighted by 1/49) is within that sum of
+    the exact one, inside and across the border, and the bound of the random search holds."""
+    from brushwork.analogies import _patchmatch_kernels as K
+    from brushwork.analogies.patchmatch import QUANTA, features, problem, window
+
+    b, a = pair
+    reps = channels // 3
+    b, a = (np.ascontiguousarray(np.concatenate([x * (1 + k) for k in range(reps)], axis=2))
+            for x in (b, a))
+    rng = np.random.default_rng(5)
+    field = np.stack([rng.integers(0, 32, (32, 32)), rng.integers(0, 32, (32, 32))],
+                     axis=2).astype(np.int32)
+    got = field_cost(b, a, field, patch_radius=3)
+    q = QUANTA / max(np.abs(b).max(), np.abs(a).max())
+    ys, xs = np.mgrid[0:32, 0:32]
+    exact, slack = np.zeros((32, 32)), np.zeros((32, 32))
+    for oy in range(-3, 4):
+        for ox in range(-3, 4):
+            s = b[np.clip(ys + oy, 0, 31), np.clip(xs + ox, 0, 31)].astype(np.float64)
+            t = a[np.clip(field[..., 1] + oy, 0, 31), np.clip(field[..., 0] + ox, 0, 31)]
+            e = np.abs(s - t)
+            exact += (e * e).sum(axis=2) / 49
+            slack += (2 * e / q + 1 / q**2).sum(axis=2) / 49
+    assert (np.abs(got - exact) <= slack * 1.0001 + 1e-7).all()
+    assert np.abs(got - exact).max() > 0  # quantized indeed
+    prob = problem(features(b, name="b"), features(a, name="a"), None, None, window(3))
+    assert prob.sw.dtype == np.int16 and np.abs(prob.sw).max() <= QUANTA
+    lb = (prob.sm[ys, xs] - prob.tm[field[..., 1], field[..., 0]]) ** 2
+    assert (lb.sum(axis=2) * 0.9999 <= got + 1e-7).all()
+    cost = np.empty((32, 32), np.float32)
+    K.evaluate(*prob, field, cost)
+    np.testing.assert_array_equal(cost, got)
 
 
 def test_same_seed_same_field_other_seed_other_field(pair):
@@ -138,7 +177,7 @@ def test_the_means_and_spreads_bound_never_exceeds_the_distance(pair, sigma):
     uniform window (whose weight is folded into the features) and a Gaussian one; and the
     patch statistics are those of the brute-force reference's clamped windows."""
     from brushwork.analogies import _patchmatch_kernels as K
-    from brushwork.analogies.patchmatch import features, problem, window
+    from brushwork.analogies.patchmatch import QUANTA, features, problem, window
 
     b, a = pair
     w = [1.0, 2.0, 0.5]
@@ -156,6 +195,9 @@ def test_the_means_and_spreads_bound_never_exceeds_the_distance(pair, sigma):
     ys = np.clip(y + win.oy, 0, b.shape[0] - 1)
     xs = np.clip(x + win.ox, 0, b.shape[1] - 1)
     patch = b[ys, xs].astype(np.float64) * np.sqrt(w)
+    if sigma is None:  # a uniform window's statistics are those of its quantized values
+        q = QUANTA / max(np.abs(b * np.sqrt(w)).max(), np.abs(a * np.sqrt(w)).max())
+        patch = np.rint(patch * q) / q
     mean = (win.g[:, None] * patch).sum(axis=0)
     spread = np.sqrt((win.g[:, None] * (patch - mean) ** 2).sum())
     np.testing.assert_allclose(prob.sm[y, x], [*mean, spread], rtol=1e-5, atol=1e-6)

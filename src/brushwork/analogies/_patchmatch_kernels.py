@@ -23,10 +23,12 @@ Summation stops as soon as the partial sum reaches the best cost so far (early t
 as in Barnes et al. 2009).
 
 Speed: a patch row (one contiguous run of ``(2r+1) nw`` values in both images) is summed in
-SIMD by :func:`_wssd` (by :func:`_ssd`, without the weights, for a uniform window), an LLVM
-intrinsic written here whose lanes are added in a fixed order,
-so that the cost is the same bits in a kernel compiled now and one loaded from the cache
-(LLVM does not vectorize a float sum itself without 'reassoc', see :mod:`brushwork.jit`).
+SIMD by :func:`_rows`, an LLVM intrinsic written here: float32 features with their window
+weights, or, for a uniform window, int16 features (quantized by
+:func:`~.patchmatch.problem`) squared in 32-bit integer lanes, half the loads and a third of
+the arithmetic; the lanes are added in a fixed order, so that the cost is the same bits in
+a kernel compiled now and one loaded from the cache (LLVM does not vectorize a float sum
+itself without 'reassoc', see :mod:`brushwork.jit`).
 The random search's candidates fall anywhere in the target, and reading their lower bounds
 was two thirds of its time.  It therefore runs a block's row of pixels in passes
 (:func:`_search`): draw every candidate and prefetch its bound's cache line
@@ -36,7 +38,8 @@ candidates that pass their bound as well was slower: some 16 lines each.)  What 
 arithmetic, not memory (a target small enough for the L2 cache costs the same per
 candidate): the patch sums of the candidates that pass their bound, 2.3-2.8 a pixel and
 iteration at 640x480 (mostly those within 4 pixels of the match), which nearly all run to
-the last row.
+the last row.  A uniform window's bound statistics come from exact integer window sums
+(:func:`box_statistics`).
 
 Races: a sweep updates the field in place, but each of its tasks (a row, or a block of columns)
 reads and writes only its own pixels, so the result does not depend on how tasks are shared
@@ -49,7 +52,7 @@ from __future__ import annotations
 import numpy as np
 from llvmlite import ir
 from numba.core import cgutils, types
-from numba.extending import intrinsic
+from numba.extending import intrinsic, overload
 
 from ..jit import kernel, parallel_kernel, prange
 
@@ -99,64 +102,99 @@ def _prefetch(typingctx, arr, index):
     return types.void(arr, index), codegen
 
 
-LANES = 32  # values of a patch row summed by one vector load of each array (two halves)
+LANES = 32  # values of a patch row summed by one call (two 16-lane float loads or one 32-lane
+# integer load of each array)
 
 
-def _rows_codegen(rows: int, weighted: bool):
-    """The LLVM code of the row sums (:func:`_wssd`, :func:`_ssd` and their k-row forms):
-    *rows* patch rows of up to :data:`LANES` values, row j at ``ia + j sa`` in *a* and
-    ``ib + j sb`` in *b* (and ``iw + j sw`` in the weights *w* when *weighted*), each read as
-    two 16-lane masked vector loads (lanes past *m* are never read).  Each lane is summed over
-    the rows in order, then the lanes are added in a fixed tree (16 pairs, 8, 4, 2, 1): one
-    horizontal sum, the long chain of dependent steps, for *rows* rows.  The order of the
-    additions is written out here rather than left to LLVM (which may only reorder a float
-    sum under the 'reassoc' flag, see :mod:`brushwork.jit`), so the result is the same bits
-    however and wherever the kernel is compiled."""
-    n_arr = 3 if weighted else 2
+def _rows_codegen(rows: int, integer: bool):
+    """The LLVM code of the row sums (:func:`_rows`): *rows* patch rows of up to
+    :data:`LANES` values, row j at ``ia + j sa`` in *a*, ``ib + j sb`` in *b* and
+    ``iw + j sw`` in the weights *w* (lanes past *m* are never read).
+
+    Float features (*integer* False): each row is two 16-lane masked loads of each array,
+    ``w (a - b)^2`` lane by lane.  Integer features (int16, a uniform window): each row is one
+    32-lane masked load of each array, the differences squared in 32-bit integers and
+    neighbouring lanes added (the pattern of ``vpmaddwd``), half the loads and a third of the
+    arithmetic of the float rows; the sum is multiplied by ``w[0]``, the factor that turns it
+    into the distance (see :func:`~.patchmatch.problem`).  Integer sums are exact in any
+    order; :func:`~.patchmatch.problem` bounds the features so that no lane overflows.
+
+    Each lane is summed over the rows in order, then the 16 lanes (as floats) are added in a
+    fixed tree (8 pairs, 4, 2, 1): one horizontal sum, the long chain of dependent steps, for
+    *rows* rows.  The order of the float additions is written out here rather than left to
+    LLVM (which may only reorder a float sum under the 'reassoc' flag, see
+    :mod:`brushwork.jit`), so the result is the same bits however and wherever the kernel is
+    compiled."""
 
     def codegen(context, builder, signature, args):
-        f32, i32, i64 = ir.FloatType(), ir.IntType(32), ir.IntType(64)
+        f32, i16, i32, i64 = ir.FloatType(), ir.IntType(16), ir.IntType(32), ir.IntType(64)
         half = LANES // 2
         vf, vi = ir.VectorType(f32, half), ir.VectorType(i32, half)
-        vb = ir.VectorType(ir.IntType(1), half)
-        load = cgutils.get_or_insert_function(
-            builder.module, ir.FunctionType(vf, [ir.PointerType(f32), i32, vb, vf]),
-            f"llvm.masked.load.v{half}f32.p0")
 
         def arg(k, ty=types.int64):
             return context.cast(builder, args[k], signature.args[k], ty)
 
-        mm = arg(2 * n_arr, types.int32)
-        datas = [context.make_array(signature.args[2 * k])(context, builder, args[2 * k]).data
-                 for k in range(n_arr)]
-        offsets = [arg(2 * k + 1) for k in range(n_arr)]
-        strides = [arg(2 * n_arr + 1 + k) for k in range(n_arr)] if rows > 1 else []
-        lanes = ir.Constant(vi, list(range(half)))
-        zero = ir.Constant(vf, [0.0] * half)
+        def masked_load(ty, lanes, align):
+            vec = ir.VectorType(ty, lanes)
+            name = f"llvm.masked.load.v{lanes}{'f32' if ty is f32 else 'i16'}.p0"
+            fn = cgutils.get_or_insert_function(
+                builder.module, ir.FunctionType(vec, [ir.PointerType(ty), i32,
+                                                      ir.VectorType(ir.IntType(1), lanes),
+                                                      vec]), name)
+            return fn, ir.Constant(vec, [0] * lanes), i32(align)
 
-        def splat(v):
-            one = builder.insert_element(ir.Constant(vi, ir.Undefined), v, i32(0))
-            return builder.shuffle_vector(one, ir.Constant(vi, ir.Undefined),
-                                          ir.Constant(ir.VectorType(i32, half), [0] * half))
+        def lane_mask(lanes, first):
+            vl = ir.VectorType(i32, lanes)
+            one = builder.insert_element(ir.Constant(vl, ir.Undefined), mm, i32(0))
+            count = builder.shuffle_vector(one, ir.Constant(vl, ir.Undefined),
+                                           ir.Constant(vl, [0] * lanes))
+            return builder.icmp_signed("<", ir.Constant(vl, list(range(lanes))),
+                                       builder.sub(count, ir.Constant(vl, [first] * lanes)))
 
-        masks = [builder.icmp_signed("<", lanes, splat(builder.sub(mm, i32(first))))
-                 for first in (0, half)]
+        mm = arg(6, types.int32)
+        datas = [context.make_array(signature.args[k])(context, builder, args[k]).data
+                 for k in (0, 2, 4)]
+        offsets = [arg(k) for k in (1, 3, 5)]
+        strides = [arg(k) for k in (7, 8, 9)] if rows > 1 else []
 
-        def row_lanes(at):
-            out = []
-            for mask, first in zip(masks, (0, half)):
-                vals = [builder.call(load, [builder.gep(data, [builder.add(o, i64(first))]),
-                                            i32(4), mask, zero])
-                        for data, o in zip(datas, at)]
-                e = builder.fsub(vals[0], vals[1])
-                sq = builder.fmul(e, e)
-                out.append(builder.fmul(sq, vals[2]) if weighted else sq)
-            return builder.fadd(*out)
+        if integer:
+            load, zero, align = masked_load(i16, LANES, 2)
+            mask = lane_mask(LANES, 0)
+            v32 = ir.VectorType(i32, LANES)
+            even = ir.Constant(vi, list(range(0, LANES, 2)))
+            odd = ir.Constant(vi, list(range(1, LANES, 2)))
+
+            def row_lanes(at):
+                x, y = (builder.call(load, [builder.gep(data, [o]), align, mask, zero])
+                        for data, o in zip(datas[:2], at[:2]))
+                e = builder.sext(builder.sub(x, y), v32)
+                sq = builder.mul(e, e)
+                return builder.add(builder.shuffle_vector(sq, sq, even),
+                                   builder.shuffle_vector(sq, sq, odd))
+
+            add = builder.add
+        else:
+            load, zero, align = masked_load(f32, half, 4)
+            masks = [lane_mask(half, first) for first in (0, half)]
+
+            def row_lanes(at):
+                out = []
+                for mask, first in zip(masks, (0, half)):
+                    a, b, w = (builder.call(load, [builder.gep(data, [builder.add(o, i64(first))]),
+                                                   align, mask, zero])
+                               for data, o in zip(datas, at))
+                    e = builder.fsub(a, b)
+                    out.append(builder.fmul(builder.fmul(e, e), w))
+                return builder.fadd(*out)
+
+            add = builder.fadd
 
         v = row_lanes(offsets)
         for _ in range(rows - 1):
             offsets = [builder.add(o, st) for o, st in zip(offsets, strides)]
-            v = builder.fadd(v, row_lanes(offsets))
+            v = add(v, row_lanes(offsets))
+        if integer:
+            v = builder.sitofp(v, vf)
         n = half
         while n > 1:
             n //= 2
@@ -164,70 +202,79 @@ def _rows_codegen(rows: int, weighted: bool):
             hi = builder.shuffle_vector(v, v, ir.Constant(ir.VectorType(i32, n),
                                                           list(range(n, 2 * n))))
             v = builder.fadd(lo, hi)
-        return builder.extract_element(v, i32(0))
+        total = builder.extract_element(v, i32(0))
+        if integer:  # the factor w[0] of the integer sums
+            total = builder.fmul(total, builder.load(datas[2]))
+        return total
 
     return codegen
 
 
-def _float32_arrays(*arrays) -> bool:
-    return all(isinstance(t, types.Array) and t.dtype == types.float32 for t in arrays)
+def _row_sum_kind(a, b, w):
+    """True for integer features, False for float ones, None for anything else."""
+    if not all(isinstance(t, types.Array) for t in (a, b, w)) or w.dtype != types.float32:
+        return None
+    if a.dtype == b.dtype == types.float32:
+        return False
+    if a.dtype == b.dtype == types.int16:
+        return True
+    return None
 
 
-def _weighted_rows(rows: int):
-    """``_wssd{rows}(a, ia, b, ib, w, iw, m[, sa, sb, sw])``: ``sum_j sum_{l < m}
-    w[iw + j sw + l] (a[ia + j sa + l] - b[ib + j sb + l])^2`` over *rows* rows
-    (:func:`_rows_codegen`)."""
+def _rows(rows: int):
+    """``_rows{rows}(a, ia, b, ib, w, iw, m[, sa, sb, sw])``: the distance share of *rows*
+    patch rows of *m* values, ``sum_j sum_{l < m} w[iw + j sw + l] (a[ia + j sa + l] -
+    b[ib + j sb + l])^2`` for float32 features, ``w[0] sum_j sum_l (a[..] - b[..])^2`` for
+    int16 ones (:func:`_rows_codegen`)."""
     if rows == 1:
         def typer(typingctx, a, ia, b, ib, w, iw, m):
-            if _float32_arrays(a, b, w):
-                return types.float32(a, ia, b, ib, w, iw, m), _rows_codegen(1, True)
+            kind = _row_sum_kind(a, b, w)
+            if kind is not None:
+                return types.float32(a, ia, b, ib, w, iw, m), _rows_codegen(1, kind)
     else:
         def typer(typingctx, a, ia, b, ib, w, iw, m, sa, sb, sw):
-            if _float32_arrays(a, b, w):
+            kind = _row_sum_kind(a, b, w)
+            if kind is not None:
                 return (types.float32(a, ia, b, ib, w, iw, m, sa, sb, sw),
-                        _rows_codegen(rows, True))
+                        _rows_codegen(rows, kind))
     return intrinsic(typer)
 
 
-def _unit_rows(rows: int):
-    """``_ssd{rows}(a, ia, b, ib, m[, sa, sb])``: the same with unit weights (a uniform window,
-    whose weight :func:`~.patchmatch.problem` folds into the features): a third fewer loads
-    and one multiply less per lane."""
-    if rows == 1:
-        def typer(typingctx, a, ia, b, ib, m):
-            if _float32_arrays(a, b):
-                return types.float32(a, ia, b, ib, m), _rows_codegen(1, False)
-    else:
-        def typer(typingctx, a, ia, b, ib, m, sa, sb):
-            if _float32_arrays(a, b):
-                return types.float32(a, ia, b, ib, m, sa, sb), _rows_codegen(rows, False)
-    return intrinsic(typer)
-
-
-_wssd, _wssd2, _wssd3, _wssd4 = (_weighted_rows(k) for k in (1, 2, 3, 4))
-_ssd, _ssd2, _ssd3, _ssd4 = (_unit_rows(k) for k in (1, 2, 3, 4))
+_rows1, _rows2, _rows3, _rows4 = (_rows(k) for k in (1, 2, 3, 4))
 ROW_GROUP = 4  # patch rows summed between two early-termination tests
 
 
 @kernel(inline="always")
-def _row_group(sw, so, tw, to, g, go, n, k, ss, st, un, unit):
-    """The sum of *k* (1..:data:`ROW_GROUP`) patch rows of *n* <= :data:`LANES` values from
-    the flat offsets *so*, *to* (and *go* in the weights), rows *ss*, *st* (*un*) apart."""
-    if unit:
-        if k == 4:
-            return _ssd4(sw, so, tw, to, n, ss, st)
-        if k == 3:
-            return _ssd3(sw, so, tw, to, n, ss, st)
-        if k == 2:
-            return _ssd2(sw, so, tw, to, n, ss, st)
-        return _ssd(sw, so, tw, to, n)
+def _row_group(sw, so, tw, to, g, go, n, k, ss, st, un):
+    """The distance share of *k* (1..:data:`ROW_GROUP`) patch rows of *n* <= :data:`LANES`
+    values from the flat offsets *so*, *to* (and *go* in the weights), rows *ss*, *st* (*un*)
+    apart."""
     if k == 4:
-        return _wssd4(sw, so, tw, to, g, go, n, ss, st, un)
+        return _rows4(sw, so, tw, to, g, go, n, ss, st, un)
     if k == 3:
-        return _wssd3(sw, so, tw, to, g, go, n, ss, st, un)
+        return _rows3(sw, so, tw, to, g, go, n, ss, st, un)
     if k == 2:
-        return _wssd2(sw, so, tw, to, g, go, n, ss, st, un)
-    return _wssd(sw, so, tw, to, g, go, n)
+        return _rows2(sw, so, tw, to, g, go, n, ss, st, un)
+    return _rows1(sw, so, tw, to, g, go, n)
+
+
+def _square_difference(a, i, b, j, g, k):
+    """``g[k] (a[i] - b[j])^2`` for float features, ``g[0] (a[i] - b[j])^2`` (squared in
+    integers) for int16 ones; see :func:`_rows_codegen`."""
+
+
+@overload(_square_difference, inline="always")
+def _square_difference_impl(a, i, b, j, g, k):
+    if a.dtype == types.int16:
+        def integer(a, i, b, j, g, k):
+            e = np.int32(a[i]) - np.int32(b[j])
+            return np.float32(e * e) * g[0]
+        return integer
+
+    def floating(a, i, b, j, g, k):
+        e = a[i] - b[j]
+        return g[k] * e * e
+    return floating
 
 
 @kernel(inline="always")
@@ -244,7 +291,8 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound, bounded=
     *sw*, *tw* are the window channels ``(H, W, nw)`` flattened to 1-D, *sp*, *tp* the
     centre-only channels ``(H, W, n_pt)``, all already scaled by the square roots of their
     weights; *g* is the ``(2r+1, (2r+1) * nw)`` window weight of each value of a patch row,
-    flattened, or empty for a uniform window (its weight is then in *sw* and *tw*).  A patch
+    flattened, for float32 window channels, or for the int16 window channels of a uniform
+    window one value, the factor of their integer sums (:func:`~.patchmatch.problem`).  A patch
     row is one contiguous run of ``(2r+1) * nw`` values in both images; rows of up to
     :data:`LANES` values are summed :data:`ROW_GROUP` at a time (:func:`_row_group`), the
     bound tested after each group (a 7x7 window: after 4 rows and at the end; 20 % less time
@@ -269,7 +317,6 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound, bounded=
         if lb * np.float32(0.9999) >= bound:  # a margin for the rounding of the means
             return lb
     n = (2 * r + 1) * nw
-    unit = g.size == 0  # a uniform window, its weight folded into the features
     if sy >= r and sx >= r and ty >= r and tx >= r and sy + r < hs and sx + r < ws \
             and ty + r < ht and tx + r < wt:  # both windows inside (the common case)
         so = np.uint64(((sy - r) * ws + sx - r) * nw)
@@ -279,7 +326,7 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound, bounded=
         if n <= LANES:  # rows summed ROW_GROUP at a time, tested after each group
             for i in range(0, 2 * r + 1, ROW_GROUP):
                 k = min(ROW_GROUP, 2 * r + 1 - i)
-                d += _row_group(sw, so, tw, to, g, go, n, k, ss, st, un, unit)
+                d += _row_group(sw, so, tw, to, g, go, n, k, ss, st, un)
                 if d >= bound:
                     return d
                 kk = np.uint64(k)
@@ -289,10 +336,7 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound, bounded=
             row = np.float32(0.0)
             for k in range(0, n, LANES):
                 u = np.uint64(k)
-                if unit:
-                    row += _ssd(sw, so + u, tw, to + u, min(LANES, n - k))
-                else:
-                    row += _wssd(sw, so + u, tw, to + u, g, go + u, min(LANES, n - k))
+                row += _rows1(sw, so + u, tw, to + u, g, go + u, min(LANES, n - k))
             d += row
             if d >= bound:
                 return d
@@ -305,8 +349,8 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound, bounded=
             x1 = (ys + _clamp(sx - r + j, ws - 1)) * nw
             x2 = (yt + _clamp(tx - r + j, wt - 1)) * nw
             for c in range(nw):
-                e = sw[x1 + c] - tw[x2 + c]
-                acc += e * e if unit else g[(i * (2 * r + 1) + j) * nw + c] * e * e
+                acc += _square_difference(sw, x1 + c, tw, x2 + c, g,
+                                          (i * (2 * r + 1) + j) * nw + c)
         d += acc
         if d >= bound:
             return d
@@ -491,3 +535,56 @@ def upsample_field(coarse, ht, wt, fine):
             cx = min(x // 2, coarse.shape[1] - 1)
             fine[y, x, 0] = _clamp(2 * coarse[cy, cx, 0] + (x & 1), wt - 1)
             fine[y, x, 1] = _clamp(2 * coarse[cy, cx, 1] + (y & 1), ht - 1)
+
+
+@parallel_kernel
+def box_statistics(img, r, q, out):
+    """The patch means and spread of :func:`~.patchmatch.problem`'s bound for a uniform
+    window over integer features: *img* ``(H, W, C)`` int16 (the values ``q x``), *out*
+    ``(H, W, C + 1)`` float32 gets the mean of every channel of x over each pixel's
+    ``(2r+1)^2`` window (clamped to the border, replicated edge) and the spread
+    ``sqrt(sum_c var_c)``.  The window sums of the integers and of their squares are exact in
+    64-bit integers, so ``n sum x^2 - (sum x)^2`` does not cancel.  Each row sums its
+    window's rows column by column, then slides along the row (one value in, one out)."""
+    h, w, c = img.shape
+    n = (2 * r + 1) * (2 * r + 1)
+    scale = 1.0 / (n * q)
+    flat = img.reshape(h, w * c)
+    for b in prange((h + STATISTICS_ROWS - 1) // STATISTICS_ROWS):
+        col_s = np.zeros(w * c, np.int64)  # column sums of the window's rows, (x, k) flat
+        col_q = np.zeros(w * c, np.int64)
+        spread = np.empty(w, np.int64)
+        y0 = b * STATISTICS_ROWS
+        for i in range(-r, r + 1):
+            _add_row(col_s, col_q, flat[_clamp(y0 + i, h - 1)], 1)
+        for y in range(y0, min(h, y0 + STATISTICS_ROWS)):
+            if y > y0:  # slide down: one row in, one out
+                _add_row(col_s, col_q, flat[_clamp(y + r, h - 1)], 1)
+                _add_row(col_s, col_q, flat[_clamp(y - r - 1, h - 1)], -1)
+            spread[:] = 0
+            for k in range(c):
+                s, sq = np.int64(0), np.int64(0)
+                for j in range(-r, r + 1):
+                    xx = _clamp(j, w - 1) * c + k
+                    s += col_s[xx]
+                    sq += col_q[xx]
+                for x in range(w):
+                    out[y, x, k] = s * scale
+                    spread[x] += n * sq - s * s
+                    add, drop = _clamp(x + r + 1, w - 1) * c + k, _clamp(x - r, w - 1) * c + k
+                    s += col_s[add] - col_s[drop]
+                    sq += col_q[add] - col_q[drop]
+            for x in range(w):
+                out[y, x, c] = np.sqrt(np.float64(spread[x])) * scale
+
+
+STATISTICS_ROWS = 16  # rows per task of box_statistics (each task slides down its rows)
+
+
+@kernel(inline="always")
+def _add_row(col_s, col_q, row, sign):
+    """Add (*sign* 1) or remove (-1) an int16 image row's values and squares."""
+    for m in range(row.size):
+        v = np.int64(row[m])
+        col_s[m] += sign * v
+        col_q[m] += sign * v * v

@@ -30,6 +30,13 @@ distances stop as soon as the partial sum reaches the best so far (the paper's e
 termination).  Patches that cross the border are clamped to it (replicated edge), so every
 target pixel can be a match.
 
+A uniform window (the paper's) compares the window channels quantized to 16-bit integers,
+``round(q x)`` with ``q`` mapping the largest magnitude in either image to 8191 (about 1/16000
+of the features' range, 60 times finer than 8-bit colour; Barnes et al. compare 8-bit colour
+in integers too), so that the patch sums run in integer SIMD lanes, twice as fast as in
+float; the distance is that of the quantized features, within ``2 |s - t| / q + 1 / q^2`` of
+the exact one for each squared difference.  Gaussian windows are compared in float32.
+
 Speed (neither changes which candidates are tried nor in which order): a patch row is summed
 in SIMD with its lanes added in a fixed order (the same bits however the kernel was compiled),
 and the random search of a block's row of pixels draws all its candidates and prefetches the
@@ -113,9 +120,12 @@ class Problem(NamedTuple):
     ``(H, W, n_pt)`` (``sp``, ``tp``), all scaled by the square roots of their weights, the
     window channels' weighted patch means and their spread ``(H, W, nw + 1)`` (``sm``,
     ``tm``, for a lower bound of the distance; ``(H, W, 0)`` when ``nw`` is 0), the window
-    weight of every value of a patch row, ``(2r+1, (2r+1) nw)`` flattened (``g``; empty for a
-    uniform window, whose one weight is folded into ``sw`` and ``tw`` instead), the radius
-    ``r`` and ``nw``."""
+    weight of every value of a patch row, ``(2r+1, (2r+1) nw)`` flattened (``g``), the radius
+    ``r`` and ``nw``.
+
+    A uniform window's window channels are int16 instead, quantized by :func:`problem`, and
+    ``g`` is one value: the factor that turns their integer sum of squared differences into
+    the distance."""
 
     sw: np.ndarray
     tw: np.ndarray
@@ -128,10 +138,20 @@ class Problem(NamedTuple):
     nw: int
 
 
+QUANTA = 8191  # a uniform window's window channels: integers in [-QUANTA, QUANTA]
+
+
 def problem(source: np.ndarray, target: np.ndarray, weights, window_channels: int | None,
             win: "Window") -> Problem:
     """The :class:`Problem` of two checked feature images (see
-    :func:`nearest_neighbour_field` for the arguments)."""
+    :func:`nearest_neighbour_field` for the arguments).
+
+    With a uniform window the window channels (after their weights) are quantized to
+    integers, ``round(q x)`` with ``q = QUANTA / max |x|`` over both images, so that the
+    kernels sum squared differences in 16- and 32-bit integer lanes (at most 8 squares of at
+    most ``(2 QUANTA)^2`` a lane: no overflow); the distance is then ``g0 / q^2`` times that
+    sum, ``g0`` the window's weight.  The patch means and spreads of the bound are those of
+    the quantized values, so the bound stays exact."""
     channels = source.shape[2]
     nw = channels if window_channels is None else int(window_channels)
     if not 0 <= nw <= channels:
@@ -139,21 +159,30 @@ def problem(source: np.ndarray, target: np.ndarray, weights, window_channels: in
     root = np.sqrt(_weights(weights, channels))
 
     def split(img):
-        h, w = img.shape[:2]
-        rows = np.ascontiguousarray(img[..., :nw] * root[:nw])
-        return rows.reshape(-1), np.ascontiguousarray(img[..., nw:] * root[nw:])
+        def scaled(part, w):
+            return np.ascontiguousarray(part if (w == 1).all() else part * w)
+        return scaled(img[..., :nw], root[:nw]), scaled(img[..., nw:], root[nw:])
 
     (sw, sp), (tw, tp) = split(source), split(target)
     r = win.radius
     g = np.zeros((2 * r + 1, 2 * r + 1), np.float32)
     g[win.oy + r, win.ox + r] = win.g
-    sm, tm = (_patch_means(rows.reshape(img.shape[:2] + (nw,)), g)
-              for rows, img in ((sw, source), (tw, target)))
-    if np.all(win.g == win.g[0]):  # uniform: its one weight goes into the features
-        scale = np.float32(np.sqrt(win.g[0]))
-        return Problem(sw * scale, tw * scale, sp, tp, sm, tm, np.zeros(0, np.float32), r, nw)
+    uniform = bool(np.all(win.g == win.g[0]))
+    if uniform:
+        largest = max(float(np.abs(sw).max(initial=0.0)), float(np.abs(tw).max(initial=0.0)))
+        q = QUANTA / largest if largest > 0 else 1.0
+        sw, tw = (np.rint(rows * q).astype(np.int16) for rows in (sw, tw))
+        factor = np.array([win.g[0] / (q * q)], np.float32)
+        from . import _patchmatch_kernels as K
+
+        sm, tm = (np.empty(rows.shape[:2] + (nw + (nw > 0),), np.float32) for rows in (sw, tw))
+        if nw:
+            K.box_statistics(sw, r, q, sm)
+            K.box_statistics(tw, r, q, tm)
+        return Problem(sw.reshape(-1), tw.reshape(-1), sp, tp, sm, tm, factor, r, nw)
+    sm, tm = (_patch_means(rows, g) for rows in (sw, tw))
     g = np.ascontiguousarray(np.repeat(g, nw, axis=1)).reshape(-1)
-    return Problem(sw, tw, sp, tp, sm, tm, g, r, nw)
+    return Problem(sw.reshape(-1), tw.reshape(-1), sp, tp, sm, tm, g, r, nw)
 
 
 def _patch_means(img: np.ndarray, g: np.ndarray) -> np.ndarray:
