@@ -59,6 +59,7 @@ from ..jit import kernel, parallel_kernel, prange
 _GOLDEN = np.uint64(0x9E3779B97F4A7C15)
 _M1 = np.uint64(0xBF58476D1CE4E5B9)
 _M2 = np.uint64(0x94D049BB133111EB)
+_LOW = np.uint64(0xFFFFFFFF)
 _DX = np.array([-1, 1, 0, 0], np.int64)
 _DY = np.array([0, 0, -1, 1], np.int64)
 
@@ -72,12 +73,15 @@ def _mix(z):
 
 
 @kernel(inline="always")
-def _draw(state, lo, hi):
-    """(new state, an integer uniform in [lo, hi]); Lemire's multiply-shift instead of a
-    64-bit modulo (a division, ~40 cycles, twice per random-search candidate)."""
+def _draw(state, x_lo, x_hi, y_lo, y_hi):
+    """(new state, x, y): integers uniform in [x_lo, x_hi] and [y_lo, y_hi], from the low and
+    the high half of one mixed value; Lemire's multiply-shift instead of a 64-bit modulo (a
+    division, ~40 cycles)."""
     state = state + _GOLDEN
-    r = _mix(state) >> np.uint64(32)
-    return state, lo + np.int64((r * np.uint64(hi - lo + 1)) >> np.uint64(32))
+    z = _mix(state)
+    x = x_lo + np.int64(((z & _LOW) * np.uint64(x_hi - x_lo + 1)) >> np.uint64(32))
+    y = y_lo + np.int64(((z >> np.uint64(32)) * np.uint64(y_hi - y_lo + 1)) >> np.uint64(32))
+    return state, x, y
 
 
 @intrinsic
@@ -303,17 +307,11 @@ def patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, sy, sx, ty, tx, bound, bounded=
     """
     hs, ws = sp.shape[0], sp.shape[1]
     ht, wt = tp.shape[0], tp.shape[1]
-    d = np.float32(0.0)
-    for c in range(sp.shape[2]):
-        e = sp[sy, sx, c] - tp[ty, tx, c]
-        d += e * e
+    d = _centre_share(sp, tp, sy, sx, ty, tx)
     if d >= bound or nw == 0:
         return d
     if bound < np.inf and not bounded:  # a lower bound first: means and spreads (_bound)
-        lb = d
-        for c in range(nw + 1):
-            e = sm[sy, sx, c] - tm[ty, tx, c]
-            lb += e * e
+        lb = d + _means_share(sm, tm, sy, sx, ty, tx)
         if lb * np.float32(0.9999) >= bound:  # a margin for the rounding of the means
             return lb
     n = (2 * r + 1) * nw
@@ -377,8 +375,7 @@ def random_init(sw, tw, sp, tp, sm, tm, g, r, nw, seed, nnf, cost):
     for y in prange(sp.shape[0]):
         for x in range(ws):
             state = _mix(base ^ np.uint64(y * ws + x))
-            state, tx = _draw(state, 0, wt - 1)
-            state, ty = _draw(state, 0, ht - 1)
+            state, tx, ty = _draw(state, 0, wt - 1, 0, ht - 1)
             nnf[y, x, 0] = tx
             nnf[y, x, 1] = ty
             cost[y, x] = patch_cost(sw, tw, sp, tp, sm, tm, g, r, nw, y, x, ty, tx, inf)
@@ -388,19 +385,37 @@ BLOCK = 16  # columns per task of a vertical sweep (rows of 16 values stay in th
 
 
 @kernel(inline="always")
-def _bound(sp, tp, sm, tm, sy, sx, ty, tx):
-    """A lower bound of the patch distance: the centre-only channels' exact share plus
-    ``sum_c (mean_s - mean_t)^2`` of the window channels' weighted patch means plus
-    ``(sigma_s - sigma_t)^2`` of their spreads (the distance is the means' share plus the
-    deviations', and the latter is at least that by Cauchy-Schwarz, as the weights sum to 1)."""
+def _centre_share(sp, tp, sy, sx, ty, tx):
+    """The centre-only channels' share of the patch distance."""
+    # unsigned indices: numba gives a signed one a negative-index wraparound (a compare and a
+    # select per index and load; 12 % of the random search's time)
+    sy, sx, ty, tx = np.uint64(sy), np.uint64(sx), np.uint64(ty), np.uint64(tx)
     d = np.float32(0.0)
     for c in range(sp.shape[2]):
-        e = sp[sy, sx, c] - tp[ty, tx, c]
-        d += e * e
-    for c in range(sm.shape[2]):  # the means, then the spread (see Problem)
-        e = sm[sy, sx, c] - tm[ty, tx, c]
+        e = sp[sy, sx, np.uint64(c)] - tp[ty, tx, np.uint64(c)]
         d += e * e
     return d
+
+
+@kernel(inline="always")
+def _means_share(sm, tm, sy, sx, ty, tx):
+    """``sum_c (mean_s - mean_t)^2`` of the window channels' weighted patch means plus
+    ``(sigma_s - sigma_t)^2`` of their spreads (see Problem): at most the window channels'
+    share of the distance (it is the means' share plus the deviations', and the latter is at
+    least that by Cauchy-Schwarz, as the weights sum to 1)."""
+    sy, sx, ty, tx = np.uint64(sy), np.uint64(sx), np.uint64(ty), np.uint64(tx)
+    d = np.float32(0.0)
+    for c in range(sm.shape[2]):
+        e = sm[sy, sx, np.uint64(c)] - tm[ty, tx, np.uint64(c)]
+        d += e * e
+    return d
+
+
+@kernel(inline="always")
+def _bound(sp, tp, sm, tm, sy, sx, ty, tx):
+    """A lower bound of the patch distance: the centre-only channels' exact share plus the
+    window channels' bound (:func:`_means_share`)."""
+    return _centre_share(sp, tp, sy, sx, ty, tx) + _means_share(sm, tm, sy, sx, ty, tx)
 
 
 @kernel(inline="always")
@@ -465,8 +480,8 @@ def _search(sw, tw, sp, tp, sm, tm, g, r, nw, nnf, cost, y, x0, x1, search_radiu
         state = _mix(base ^ np.uint64(y * ws + x))
         span, n = search_radius, 0
         while span >= 1:
-            state, cx = _draw(state, max(vx - span, 0), min(vx + span, wt - 1))
-            state, cy = _draw(state, max(vy - span, 0), min(vy + span, ht - 1))
+            state, cx, cy = _draw(state, max(vx - span, 0), min(vx + span, wt - 1),
+                                  max(vy - span, 0), min(vy + span, ht - 1))
             cand[j, n, 0], cand[j, n, 1] = cx, cy
             _prefetch(tm, np.uint64(cy * wt + cx) * nm)
             n += 1
