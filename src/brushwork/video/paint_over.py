@@ -197,17 +197,16 @@ class PaintOver:
     # ------------------------------------------------------------------ generic painters
     def _raster(self, strokes):
         """Flat colours and coverage of *strokes* on the half-size grid (no texture): the
-        decision maps are low-passed.  Painted on the half-size canvas (the rasterizer's cost
-        is its area: a quarter), except line art: its lines, thinner than a half-size pixel,
-        would be painted twice their width there, and dark hatching would read as solid
-        ink whatever its density, so it is painted at full size and reduced."""
-        from ..strokes.render import Raster, rasterize
-        from ._stroke_video import half_size
+        decision maps are low-passed (:func:`~._stroke_video.flat_half_raster`).  Line art
+        keeps its lines' exact widths there: raised to a half-size pixel they were painted
+        twice their width, and dark hatching read as solid ink whatever its density, so
+        they were painted at full size and reduced, at four times the cost, for the same
+        decisions (its maps are low-passed by the tone's 4 px: stale share after the
+        occlusion clip's occluder 0.173 against 0.166, Big Buck Bunny 0.602 against 0.608,
+        carphone 0.235 against 0.231, bars 0.183, 0.864, 0.317)."""
+        from ._stroke_video import flat_half_raster
 
-        if not self._ink:
-            return rasterize(half_size(strokes), brush_texture=False, alpha=True)
-        r = rasterize(strokes, brush_texture=False, alpha=True)
-        return Raster(half_image(r.image), half_image(r.alpha), None)
+        return flat_half_raster(strokes, thin_lines=self._ink)
 
     def _paint_where(self, rgb, where, rng):
         """The technique's painting of *rgb* in boxes around *where* (half size), grown by
@@ -415,17 +414,17 @@ class PaintOver:
         """:meth:`_raster` of *live* where it differs from *now* (the raster of the set before
         the lines of *region* were replaced): painted in the window around *region* only."""
         from ..strokes.render import Raster, rasterize
+        from ._stroke_video import half_size
 
         ys, xs = np.nonzero(region)
         hh, hw = region.shape
         y0, x0 = max(int(ys.min()) - 2, 0), max(int(xs.min()) - 2, 0)
         y1, x1 = min(int(ys.max()) + 3, hh), min(int(xs.max()) + 3, hw)
-        h, w = live.shape
-        win = (2 * y0, 2 * x0, min(2 * y1, h), min(2 * x1, w))
-        r = rasterize(live, brush_texture=False, alpha=True, window=win)
+        r = rasterize(half_size(live, thin=self._ink), brush_texture=False, alpha=True,
+                      window=(y0, x0, y1, x1))
         image, alpha = now.image.copy(), now.alpha.copy()
-        image[y0:y1, x0:x1] = half_image(r.image)
-        alpha[y0:y1, x0:x1] = half_image(r.alpha)
+        image[y0:y1, x0:x1] = r.image
+        alpha[y0:y1, x0:x1] = r.alpha
         return Raster(image, alpha, None)
 
     def _finish_generic(self, rgb, live, new, now, half, depicted, refs,
