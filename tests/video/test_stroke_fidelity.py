@@ -10,7 +10,7 @@ import skimage.data
 
 from brushwork.metrics import coherence
 from brushwork.metrics.fidelity import stale_mask
-from brushwork.video import estimate_motion
+from brushwork.video import Motion, estimate_motion
 from brushwork.video import temporal as tm
 
 H, W, N = 96, 128, 22
@@ -134,3 +134,33 @@ def test_fresh_paintings_keep_to_the_repaint_budget_most_needed_first():
     boxes = paint_boxes(mask, 4, budget=0.05, urgent=urgent)
     assert boxes[0] == (16, 16, 46, 46) and (96, 196, 159, 259) not in boxes  # waits
     assert sum((y1 - y0) * (x1 - x0) for y0, x0, y1, x1 in boxes) <= 0.05 * mask.size
+
+
+def test_stale_paint_a_fresh_painting_shows_no_better_rests_before_it_is_judged_again():
+    """Where a fresh painting of the frame shows a stale place no better than the carried
+    paint, the place calls for no fresh painting for the next ``_REST`` frames (then it is
+    judged again); where the fresh painting was better, the carried strokes are replaced and
+    nothing rests."""
+    from brushwork.video import _carried
+
+    frame = background(0)
+    st = tm.make_stylizer("hertzmann", temporal="hays-essa", seed=2)
+    st.reset(frame)
+    pop = st.population
+    asked, real = [], pop._fresh
+
+    def fresh(frame, seed, where, urgent):  # the fresh painting never better than the paint
+        out = real(frame, seed, where, urgent)
+        asked.append(where.copy())
+        return out[0], np.full_like(out[1], 1.0), out[2]
+
+    pop._fresh = fresh
+    still = Motion.zero(H, W)
+    for _ in range(_carried._REST + 2):
+        pop.err_ref = np.zeros_like(pop.err_ref)  # every place far from the frame is stale
+        st.step(frame, still)
+    first = asked[0]
+    assert first.mean() > 0.01  # the stale places asked for a fresh painting ...
+    rested = asked[1:_carried._REST + 1]  # ... which showed them no better: they rest
+    assert len(rested) >= 2 and not any((later & first).any() for later in rested)
+    assert (asked[_carried._REST + 1] & first).mean() > 0.5 * first.mean()  # judged again

@@ -44,10 +44,23 @@ Cost
     than its reference, so it comes back by itself.  Stale paint is no reason to paint where
     it is a speck (a 2 x 2 opening on the half-size grid: a box around each speck had a
     fifth of Big Buck Bunny's frame painted every frame for 0.4 % of its pixels; a
-    fifteenth without them).  All boxes of a frame are painted in one call of the painter,
-    packed side by side (:mod:`._mosaic`: painted one call a box, 12-27 boxes a frame cost
-    a whole painting in the painters' setup), ink painters' too (their hatching's tone is
-    local: the painter blurs the luma by a few pixels).  The fresh paintings are made with
+    fifteenth without them).  Stale paint that a fresh painting of this frame shows no
+    better (by the margin) rests for ``_REST`` frames (a map carried by the flow): it calls
+    for no fresh painting meanwhile, and is judged again after that.  About half of
+    Hertzmann's stale places on Big Buck Bunny are of that kind (the flow carries the
+    reference a little off an edge), and a box grown by two brushes around each, merged,
+    had the whole frame repainted on most frames of the clip's second half (boxes 0.67 of
+    the frame on average, the mosaic 0.75; resting, 0.45 and 0.59).  Settling them for
+    good (the fresh painting's error as their reference) cut it to 0.40 but kept an
+    occluder's strokes that a fresh painting did not beat on one frame for the rest of the
+    shot (tests/video's occlusion under litwinowicz: stale share 0.085 against the bar
+    0.069).  Not for ink painters (not measured alone: with it and smaller boxes the carried
+    hatching's stale share after the occlusion clip's occluder rose from 0.176 to 0.205,
+    bar 0.183).
+    All boxes of a frame are painted in one call of the painter, packed side by side
+    (:mod:`._mosaic`: painted one call a box, 12-27 boxes a frame cost a whole painting in
+    the painters' setup), ink painters' too (their hatching's tone is local: the painter
+    blurs the luma by a few pixels).  The fresh paintings are made with
     flat layer renders (the strokes are rendered textured in the frame) and their error
     maps from the painter's own picture where it has one.  Strokes covered twice over by
     later ones are dropped (paint-over's depth peeling, on the half-size canvas) whenever
@@ -70,8 +83,8 @@ from ..strokes.model import StrokeSet
 from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
                             carry_strokes, fade_factor, fresh_keys, half_size, join_columns,
-                            median_spacing, pack_strokes, paint_boxes, path_errors,
-                            path_lengths, sample_colors, share_on, take_columns, thin_out,
+                            flat_half_raster, median_spacing, pack_strokes, paint_boxes,
+                            path_errors, path_lengths, sample_colors, share_on, take_columns, thin_out,
                             underpainting, unpack_strokes, without_specks)
 
 __all__ = ["CarriedPopulation"]
@@ -81,6 +94,7 @@ _PRUNE_GROWTH = 1.5   # covered strokes are dropped whenever the set has grown b
 _KEEP_DEPTH = 2       # ... covered this many times over (as paint-over's keep_depth)
 _VISIBLE_SHARE = 0.5  # occlusion grace: occluded below this share of visible control points
 _LINE_SHARE = 0.25    # line births: a fresh line on need at more than this share of its points
+_REST = 5             # frames stale paint rests after a fresh painting showed it no better
 
 
 class CarriedPopulation:
@@ -165,6 +179,7 @@ class CarriedPopulation:
         self.alpha_ref = first.alpha
         self.err_ref = error_map(_half_image(frame), first.image, sigma=0.5 * _SIGMA)
         self.pending = np.zeros(first.alpha.shape, bool)
+        self.resting = np.zeros(first.alpha.shape, np.float32)
 
     def _blurred(self, frame, sigma: float, xy) -> np.ndarray:
         """Colours ``(n, 3)`` at *xy* of the frame blurred by *sigma* (:func:`_fast_blur`,
@@ -230,19 +245,23 @@ class CarriedPopulation:
 
     def _raster(self, s: StrokeSet):
         """The strokes' flat colours and coverage (no paint texture), rasterized at half the
-        resolution: both only feed low-passed comparisons (error maps at ``_SIGMA``,
-        coverage), made on the half-size grid, and the rasterizer's cost is its area (a
-        quarter).  Not for ink painters: a pen line is about a pixel wide, and drawn at half
-        size it cannot be thinner than half a pixel there, so hatching came out twice as dark
-        as it is, every decision judged it against the wrong picture, and the carried
-        pen-and-ink painting faded to paper (stale share 0.80 on the occlusion clip against
-        0.15 with the lines rasterized at full size and reduced; per-frame 0.12)."""
+        resolution (:func:`~._stroke_video.flat_half_raster`): both only feed low-passed
+        comparisons (error maps at ``_SIGMA``, coverage), made on the half-size grid, and
+        the rasterizer's cost is its area (a quarter).  Not for ink painters: a pen line is
+        about a pixel wide, and drawn at half size it cannot be thinner than half a pixel
+        there, so hatching came out twice as dark as it is, every decision judged it against
+        the wrong picture, and the carried pen-and-ink painting faded to paper (stale share
+        0.80 on the occlusion clip against 0.15 with the lines rasterized at full size and
+        reduced; per-frame 0.12).  Drawn at half size with their exact widths (half a pixel,
+        as paint-over's line art is), the judgement at the 2 px of these maps was too noisy:
+        stale share after the occlusion 0.23 against 0.18 (bar 0.18), carphone 0.33 against
+        0.31 (bar 0.32)."""
         from ..strokes.render import Raster, rasterize
 
         if self.ink:
             r = rasterize(s, brush_texture=False, alpha=True)
             return Raster(_half_image(r.image), _half_image(r.alpha), None)
-        return rasterize(half_size(s), brush_texture=False, alpha=True)
+        return flat_half_raster(s)
 
     def advance(self, frame, motion, rng, seed) -> None:
         from .motion import warp
@@ -296,6 +315,9 @@ class CarriedPopulation:
         holes = self._thinner(now.alpha, warp(self.alpha_ref, back))
         # what an earlier frame could not repaint within its budget, carried by the flow
         pending = warp(self.pending.astype(np.float32), back) > 0.5
+        # stale paint a fresh painting showed no better rests a few frames (see Cost)
+        resting = warp(self.resting, back, interpolation="nearest")
+        worse &= resting <= 0
         # the fresh painting is made only around what needs it, most needed first, and no
         # more than the budget's share of the frame (painting costs its area; a pan needs a
         # strip at a border)
@@ -314,6 +336,10 @@ class CarriedPopulation:
         # a stale place not painted stays worse than its reference and comes back by itself;
         # appeared content and holes are remembered
         self.pending = due & ~painted
+        # stale paint a fresh painting shows no better rests (see the module's Cost)
+        rest = 0 if self.ink else _REST
+        self.resting = np.where(worse & painted & ~replace, np.float32(rest),
+                                np.maximum(resting - 1, 0)).astype(np.float32)
         self.err_ref = np.where(need, np.minimum(err_fresh, err_now),
                                 np.minimum(err_then, err_now)).astype(np.float32)
         self.alpha_ref = now.alpha
@@ -428,7 +454,7 @@ class CarriedPopulation:
         return {"strokes": pack_strokes(self.base), "cols": dict(self.cols), "ink": self.ink,
                 "err_ref": self.err_ref, "alpha_ref": self.alpha_ref,
                 "layers": dict(self.layers), "next_id": self.next_id,
-                "pending": self.pending, "pruned": self.pruned}
+                "pending": self.pending, "pruned": self.pruned, "resting": self.resting}
 
     def unpack(self, d) -> None:
         self.base = unpack_strokes(d["strokes"])
@@ -438,6 +464,7 @@ class CarriedPopulation:
         self.next_id, self.ink = int(d["next_id"]), bool(d["ink"])
         self.err_ref, self.alpha_ref = np.array(d["err_ref"]), np.array(d["alpha_ref"])
         self.pending, self.pruned = np.array(d["pending"], bool), int(d["pruned"])
+        self.resting = np.array(d.get("resting", np.zeros(self.pending.shape)), np.float32)
 
 
 def _appeared(valid: np.ndarray) -> np.ndarray:
