@@ -73,6 +73,14 @@ def test_duplicate_ids_refused():
         StrokeSet.from_lists([[(0, 0)], [(1, 1)]], 1, (0, 0, 0), shape=(4, 4), id=[3, 3])
 
 
+@pytest.mark.parametrize("big", [0, 10 ** 9])  # counted, or sorted (ids far above their number)
+def test_duplicate_ids_refused_in_any_order(big):
+    pts = [[(i, i)] for i in range(5)]
+    StrokeSet.from_lists(pts, 1, (0, 0, 0), shape=(8, 8), id=[big + k for k in (4, 0, 3, 1, 2)])
+    with pytest.raises(ParameterError, match="unique"):
+        StrokeSet.from_lists(pts, 1, (0, 0, 0), shape=(8, 8), id=[big + k for k in (4, 0, 3, 0, 2)])
+
+
 def test_append_continues_ids_and_order():
     s = StrokeSet.from_lists([[(0, 0)], [(1, 1)]], 1, (0, 0, 0), shape=(4, 4), id=[5, 9], order=[2.0, 7.0])
     t = s.append([[(2, 2), (3, 3)]], 2, (1, 0, 0), 0.5, curve="polyline")
