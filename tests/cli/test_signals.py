@@ -146,7 +146,7 @@ def test_sigterm_in_a_c_callback_still_ends_with_one_line(tmp_path):
 
         callback = ctypes.CFUNCTYPE(None)(inside)
         try:
-            with m._sigterm_raises():
+            with m._signals_raise():
                 callback()
                 print("after the callback", file=sys.stderr)
         except Terminated:
@@ -156,3 +156,33 @@ def test_sigterm_in_a_c_callback_still_ends_with_one_line(tmp_path):
                        cwd=tmp_path)
     assert r.returncode == 0, r.stderr
     assert r.stderr.split() == ["after", "the", "callback", "terminated"], r.stderr
+
+
+def test_ctrl_c_in_a_c_callback_is_not_lost(tmp_path):
+    """A Ctrl-C whose KeyboardInterrupt is raised inside a ctypes callback is dropped by Python
+    (which used to print a traceback and carry on rendering); the next progress report raises
+    it again, and the command ends as interrupted, with no traceback."""
+    code = textwrap.dedent("""
+        import ctypes, os, signal, sys, time
+        from brushwork.cli import main as m
+        from brushwork.cli.app import ProgressBar
+
+        def inside():
+            os.kill(os.getpid(), signal.SIGINT)
+            for _ in range(1000):
+                time.sleep(0.001)
+
+        callback = ctypes.CFUNCTYPE(None)(inside)
+        try:
+            with m._signals_raise():
+                callback()
+                print("after the callback", file=sys.stderr)
+                ProgressBar(quiet=True)(1, 2, "work")
+                print("not reached", file=sys.stderr)
+        except KeyboardInterrupt:
+            print("interrupted", file=sys.stderr)
+        """)
+    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
+                       cwd=tmp_path)
+    assert r.returncode == 0, r.stderr
+    assert r.stderr.split() == ["after", "the", "callback", "interrupted"], r.stderr

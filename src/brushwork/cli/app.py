@@ -199,10 +199,16 @@ TERMINATING = threading.Event()
 raised while the main thread is inside a C callback (numba, llvmlite, a finalizer) is dropped
 there; the progress callback, called at every step of the work, raises it again."""
 
+INTERRUPTED = threading.Event()
+"""Set when a Ctrl-C's :class:`KeyboardInterrupt` was dropped in a C callback (see
+:data:`TERMINATING`; :func:`brushwork.cli.main._signals_raise` notices the drop); the
+progress callback raises it again."""
+
 
 class ProgressBar:
     """A progress callback that shows a bar on stderr once work has lasted about a second
-    (and the point where a SIGTERM that was swallowed stops the work: :data:`TERMINATING`)."""
+    (and the point where a SIGTERM or a Ctrl-C that was swallowed stops the work:
+    :data:`TERMINATING`, :data:`INTERRUPTED`)."""
 
     DELAY = 1.0
 
@@ -215,6 +221,8 @@ class ProgressBar:
     def __call__(self, done: int, total: int, label: str) -> None:
         if TERMINATING.is_set():
             raise Terminated
+        if INTERRUPTED.is_set():
+            raise KeyboardInterrupt
         if self.quiet:
             return
         if self.bar is None:

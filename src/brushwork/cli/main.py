@@ -47,30 +47,41 @@ def _terminate(signum, frame):
 
 
 @contextlib.contextmanager
-def _sigterm_raises():
+def _signals_raise():
     """SIGTERM raises :class:`Terminated` inside the block (main thread only: elsewhere, as
-    when a test runs the command in a worker thread, signals cannot be caught)."""
+    when a test runs the command in a worker thread, signals cannot be caught), and neither
+    it nor a Ctrl-C is lost in a C callback: Python drops an exception raised there (numba
+    compiling a kernel: LLVM's object cache calls back into Python) and prints 'Exception
+    ignored on calling ctypes callback function' with a traceback; here the drop is silent,
+    noted (:data:`~.app.TERMINATING`, :data:`~.app.INTERRUPTED`) and the exception raised
+    again by the next progress report or at the end of the block."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
-    from .app import TERMINATING, Terminated
+    from .app import INTERRUPTED, TERMINATING, Terminated
 
     previous_hook = sys.unraisablehook
 
-    def unraisable(info):  # SIGTERM during a C callback (numba compiling: LLVM's object cache)
-        if not isinstance(info.exc_value, Terminated):  # is dropped there and re-raised below
+    def unraisable(info):
+        if isinstance(info.exc_value, KeyboardInterrupt):
+            INTERRUPTED.set()
+        elif not isinstance(info.exc_value, Terminated):  # (TERMINATING is set already)
             previous_hook(info)
 
     TERMINATING.clear()
+    INTERRUPTED.clear()
     previous = signal.signal(signal.SIGTERM, _terminate)
     sys.unraisablehook = unraisable
     try:
         yield
         if TERMINATING.is_set():  # it arrived and was dropped after the last progress report
             raise Terminated
+        if INTERRUPTED.is_set():
+            raise KeyboardInterrupt
     finally:
         signal.signal(signal.SIGTERM, previous)
         sys.unraisablehook = previous_hook
+        INTERRUPTED.clear()
 
 
 def _finish_forwarded(outcome) -> int:
@@ -142,7 +153,7 @@ def main(argv: list[str] | None = None) -> int:
     show_traceback = "--traceback" in (args[:args.index("--")] if "--" in args else args)
     code = ExitCode.OK
     try:
-        with _sigterm_raises():
+        with _signals_raise():
             rv = cli.main(args=args, prog_name="brushwork", standalone_mode=False)
         if isinstance(rv, int) and not isinstance(rv, bool):  # ctx.exit(n): click returns n
             code = rv
