@@ -129,46 +129,21 @@ def test_main_puts_the_sigterm_handler_back(tmp_path):
     assert signal.getsignal(signal.SIGTERM) is before
 
 
-def test_sigterm_in_a_c_callback_still_ends_with_one_line(tmp_path):
-    """A SIGTERM that arrives while C code runs (numba compiling a kernel in a fresh install:
-    LLVM calls back into Python) raises Terminated inside a ctypes callback, where Python
-    drops it and used to print 'Exception ignored on calling ctypes callback function' and a
-    traceback; the command still ends with 143 and its one line."""
-    code = textwrap.dedent("""
+@pytest.mark.parametrize("name, caught", [("SIGTERM", "Terminated"),
+                                          ("SIGINT", "KeyboardInterrupt")])
+def test_a_signal_in_a_c_callback_is_not_lost_nor_printed(tmp_path, name, caught):
+    """A SIGTERM or a Ctrl-C that arrives while C code runs (numba compiling a kernel in a
+    fresh install: LLVM calls back into Python) raises its exception inside a ctypes callback,
+    where Python drops it and used to print 'Exception ignored on calling ctypes callback
+    function' and a traceback (a dropped Ctrl-C was lost: the render carried on); the next
+    progress report raises it again, and the command ends with its one line."""
+    code = textwrap.dedent(f"""
         import ctypes, os, signal, sys, time
         from brushwork.cli import main as m
-        from brushwork.cli.app import Terminated
+        from brushwork.cli.app import ProgressBar, Terminated
 
         def inside():  # the handler runs here, between bytecodes of the callback
-            os.kill(os.getpid(), signal.SIGTERM)
-            for _ in range(1000):
-                time.sleep(0.001)
-
-        callback = ctypes.CFUNCTYPE(None)(inside)
-        try:
-            with m._signals_raise():
-                callback()
-                print("after the callback", file=sys.stderr)
-        except Terminated:
-            print("terminated", file=sys.stderr)
-        """)
-    r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
-                       cwd=tmp_path)
-    assert r.returncode == 0, r.stderr
-    assert r.stderr.split() == ["after", "the", "callback", "terminated"], r.stderr
-
-
-def test_ctrl_c_in_a_c_callback_is_not_lost(tmp_path):
-    """A Ctrl-C whose KeyboardInterrupt is raised inside a ctypes callback is dropped by Python
-    (which used to print a traceback and carry on rendering); the next progress report raises
-    it again, and the command ends as interrupted, with no traceback."""
-    code = textwrap.dedent("""
-        import ctypes, os, signal, sys, time
-        from brushwork.cli import main as m
-        from brushwork.cli.app import ProgressBar
-
-        def inside():
-            os.kill(os.getpid(), signal.SIGINT)
+            os.kill(os.getpid(), signal.{name})
             for _ in range(1000):
                 time.sleep(0.001)
 
@@ -179,10 +154,10 @@ def test_ctrl_c_in_a_c_callback_is_not_lost(tmp_path):
                 print("after the callback", file=sys.stderr)
                 ProgressBar(quiet=True)(1, 2, "work")
                 print("not reached", file=sys.stderr)
-        except KeyboardInterrupt:
-            print("interrupted", file=sys.stderr)
+        except {caught}:
+            print("stopped", file=sys.stderr)
         """)
     r = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=60,
                        cwd=tmp_path)
     assert r.returncode == 0, r.stderr
-    assert r.stderr.split() == ["after", "the", "callback", "interrupted"], r.stderr
+    assert r.stderr.split() == ["after", "the", "callback", "stopped"], r.stderr
