@@ -87,8 +87,10 @@ def _draw(state, x_lo, x_hi, y_lo, y_hi):
 @intrinsic
 def _prefetch(typingctx, arr, index):
     """Ask the processor to bring the cache line of ``arr.ravel()[index]`` (a C-contiguous
-    array) into its caches (``llvm.prefetch``, read, high locality); no effect on results,
-    and no fault for any index."""
+    array) into its outer caches (``llvm.prefetch``, read, locality 1: ``prefetcht2``, which
+    on this machine stalls less than ``prefetcht0`` when a search issues 160 at once: 4-7 %
+    less CPU for the whole field in in-process A/B runs); no effect on results, and no fault
+    for any index."""
     if not isinstance(arr, types.Array) or not isinstance(index, types.Integer):
         return None
 
@@ -100,7 +102,7 @@ def _prefetch(typingctx, arr, index):
         fn = cgutils.get_or_insert_function(
             builder.module, ir.FunctionType(ir.VoidType(), [i8p, i32, i32, i32]),
             "llvm.prefetch.p0")
-        builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(3), i32(1)])
+        builder.call(fn, [builder.bitcast(ptr, i8p), i32(0), i32(1), i32(1)])
         return context.get_dummy_value()
 
     return types.void(arr, index), codegen
