@@ -18,6 +18,16 @@ def pair():
             np.ascontiguousarray(img[100:132, 150:182]))
 
 
+def _quantization(b, a):
+    """The centres and the scale a uniform window quantizes features with (see
+    :func:`brushwork.analogies.patchmatch.problem`): ``round(q (x - c))``."""
+    from brushwork.analogies.patchmatch import QUANTA
+
+    lo = np.minimum(b.min(axis=(0, 1)), a.min(axis=(0, 1))).astype(np.float64)
+    hi = np.maximum(b.max(axis=(0, 1)), a.max(axis=(0, 1))).astype(np.float64)
+    return (lo + hi) / 2, QUANTA / ((hi - lo) / 2).max()
+
+
 def _share_at_least_as_good(result, exact):
     return float(np.mean(result.cost <= exact * (1 + 1e-4) + 1e-7))
 
@@ -87,7 +97,7 @@ def test_long_patch_rows_cost_what_the_reference_says(pair):
 @pytest.mark.parametrize("channels", [3, 12])  # 12: patch rows of 84 values, three calls
 def test_a_uniform_windows_quantized_distance_is_within_its_rounding_of_the_exact_one(
         pair, channels):
-    """Uniform windows compare integers ``round(q x)``, ``q = QUANTA / max |x|``: each of the
+    """Uniform windows compare integers ``round(q (x - c))`` (:func:`_quantization`): each of the
     two values of a difference is off by at most 1 / (2q), so each squared difference by at
     most ``2 |s - t| / q + 1 / q^2``; the distance (weighted by 1/49) is within that sum of
     the exact one, inside and across the border, and the bound of the random search holds."""
@@ -102,7 +112,7 @@ def test_a_uniform_windows_quantized_distance_is_within_its_rounding_of_the_exac
     field = np.stack([rng.integers(0, 32, (32, 32)), rng.integers(0, 32, (32, 32))],
                      axis=2).astype(np.int32)
     got = field_cost(b, a, field, patch_radius=3)
-    q = QUANTA / max(np.abs(b).max(), np.abs(a).max())
+    q = _quantization(b, a)[1]
     ys, xs = np.mgrid[0:32, 0:32]
     exact, slack = np.zeros((32, 32)), np.zeros((32, 32))
     for oy in range(-3, 4):
@@ -121,6 +131,17 @@ def test_a_uniform_windows_quantized_distance_is_within_its_rounding_of_the_exac
     cost = np.empty((32, 32), np.float32)
     K.evaluate(*prob, field, cost)
     np.testing.assert_array_equal(cost, got)
+
+
+def test_an_offset_of_the_features_changes_nothing(pair):
+    """Differences do not see an offset, nor does the quantization of a uniform window (it
+    centres each channel's range): features around 1000 get the field and the costs of
+    features around 0."""
+    b, a = pair
+    base = nearest_neighbour_field(b, a, iterations=2, seed=7)
+    moved = nearest_neighbour_field(b + 1000, a + 1000, iterations=2, seed=7)
+    assert np.mean((base.field == moved.field).all(axis=2)) > 0.98  # float32 rounds 1000 + x
+    np.testing.assert_allclose(moved.cost, base.cost, rtol=0.02, atol=2e-5)
 
 
 def test_same_seed_same_field_other_seed_other_field(pair):
@@ -177,7 +198,7 @@ def test_the_means_and_spreads_bound_never_exceeds_the_distance(pair, sigma):
     uniform window (whose weight is folded into the features) and a Gaussian one; and the
     patch statistics are those of the brute-force reference's clamped windows."""
     from brushwork.analogies import _patchmatch_kernels as K
-    from brushwork.analogies.patchmatch import QUANTA, features, problem, window
+    from brushwork.analogies.patchmatch import features, problem, window
 
     b, a = pair
     w = [1.0, 2.0, 0.5]
@@ -195,9 +216,10 @@ def test_the_means_and_spreads_bound_never_exceeds_the_distance(pair, sigma):
     ys = np.clip(y + win.oy, 0, b.shape[0] - 1)
     xs = np.clip(x + win.ox, 0, b.shape[1] - 1)
     patch = b[ys, xs].astype(np.float64) * np.sqrt(w)
+    centre = np.zeros(3)
     if sigma is None:  # a uniform window's statistics are those of its quantized values
-        q = QUANTA / max(np.abs(b * np.sqrt(w)).max(), np.abs(a * np.sqrt(w)).max())
-        patch = np.rint(patch * q) / q
+        centre, q = _quantization(b * np.sqrt(w), a * np.sqrt(w))
+        patch = np.rint((patch - centre) * q) / q
     mean = (win.g[:, None] * patch).sum(axis=0)
     spread = np.sqrt((win.g[:, None] * (patch - mean) ** 2).sum())
     np.testing.assert_allclose(prob.sm[y, x], [*mean, spread], rtol=1e-5, atol=1e-6)

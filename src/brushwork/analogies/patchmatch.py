@@ -31,9 +31,9 @@ termination).  Patches that cross the border are clamped to it (replicated edge)
 target pixel can be a match.
 
 A uniform window (the paper's) compares the window channels quantized to 16-bit integers,
-``round(q x)`` with ``q`` mapping the largest magnitude in either image to 8191 (about 1/16000
-of the features' range, 60 times finer than 8-bit colour; Barnes et al. compare 8-bit colour
-in integers too), so that the patch sums run in integer SIMD lanes, twice as fast as in
+``round(q (x - c))`` with ``c`` the middle of each channel's range and ``q`` mapping the
+largest half-range to 8191 (1/16382 of the range, 64 times finer than 8-bit colour; Barnes et
+al. compare 8-bit colour in integers too), so that the patch sums run in integer SIMD lanes, twice as fast as in
 float; the distance is that of the quantized features, within ``2 |s - t| / q + 1 / q^2`` of
 the exact one for each squared difference.  Gaussian windows are compared in float32.
 
@@ -147,11 +147,14 @@ def problem(source: np.ndarray, target: np.ndarray, weights, window_channels: in
     :func:`nearest_neighbour_field` for the arguments).
 
     With a uniform window the window channels (after their weights) are quantized to
-    integers, ``round(q x)`` with ``q = QUANTA / max |x|`` over both images, so that the
-    kernels sum squared differences in 16- and 32-bit integer lanes (at most 8 squares of at
-    most ``(2 QUANTA)^2`` a lane: no overflow); the distance is then ``g0 / q^2`` times that
-    sum, ``g0`` the window's weight.  The patch means and spreads of the bound are those of
-    the quantized values, so the bound stays exact."""
+    integers, ``round(q (x - c))``, ``c`` the middle of each channel's range over both images
+    and ``q = QUANTA / h``, ``h`` the largest half-range, so that the kernels sum squared
+    differences in 16- and 32-bit integer lanes (at most 8 squares of at most
+    ``(2 QUANTA)^2`` a lane: no overflow); the distance is then ``g0 / q^2`` times that sum,
+    ``g0`` the window's weight.  The step, ``1 / q``, is 1/8191 of the half-range whatever
+    the features' offset (features around 1000 are matched as finely as around 0).  The
+    patch means and spreads of the bound are those of the quantized values, so the bound
+    stays exact."""
     channels = source.shape[2]
     nw = channels if window_channels is None else int(window_channels)
     if not 0 <= nw <= channels:
@@ -169,9 +172,13 @@ def problem(source: np.ndarray, target: np.ndarray, weights, window_channels: in
     g[win.oy + r, win.ox + r] = win.g
     uniform = bool(np.all(win.g == win.g[0]))
     if uniform:
-        largest = max(float(np.abs(sw).max(initial=0.0)), float(np.abs(tw).max(initial=0.0)))
-        q = QUANTA / largest if largest > 0 else 1.0
-        sw, tw = (np.rint(rows * q).astype(np.int16) for rows in (sw, tw))
+        # per channel, plane by plane (a reduction over the first two axes is 30 times slower)
+        lo = np.array([min(sw[..., c].min(), tw[..., c].min()) for c in range(nw)], np.float64)
+        hi = np.array([max(sw[..., c].max(), tw[..., c].max()) for c in range(nw)], np.float64)
+        centre = ((lo + hi) / 2).astype(np.float32)  # differences do not see an offset
+        half = float(((hi - lo) / 2).max(initial=0.0))
+        q = QUANTA / half if half > 0 else 1.0
+        sw, tw = (np.rint((rows - centre) * q).astype(np.int16) for rows in (sw, tw))
         factor = np.array([win.g[0] / (q * q)], np.float32)
         from . import _patchmatch_kernels as K
 
