@@ -33,9 +33,10 @@ target pixel can be a match.
 A uniform window (the paper's) compares the window channels quantized to 16-bit integers,
 ``round(q (x - c))`` with ``c`` the middle of each channel's range and ``q`` mapping the
 largest half-range to 8191 (1/16382 of the range, 64 times finer than 8-bit colour; Barnes et
-al. compare 8-bit colour in integers too), so that the patch sums run in integer SIMD lanes, twice as fast as in
-float; the distance is that of the quantized features, within ``2 |s - t| / q + 1 / q^2`` of
-the exact one for each squared difference.  Gaussian windows are compared in float32.
+al. compare 8-bit colour in integers too), so that the patch sums run in integer SIMD lanes,
+twice as fast as in float; the distance is that of the quantized features, within
+``2 |s - t| / q + 1 / q^2`` of the exact one for each squared difference.  Gaussian windows
+are compared in float32.
 
 Speed (neither changes which candidates are tried nor in which order): a patch row is summed
 in SIMD with its lanes added in a fixed order (the same bits however the kernel was compiled),
