@@ -34,12 +34,13 @@ was two thirds of its time.  It therefore runs a block's row of pixels in passes
 (:func:`_search`): draw every candidate and prefetch its bound's cache line
 (:func:`_prefetch`), then compute the bounds, then measure; the field is the same as measuring
 each pixel's candidates as soon as they are drawn.  (Prefetching the patches of the
-candidates that pass their bound as well was slower: some 16 lines each.)  What is left is
-arithmetic, not memory (a target small enough for the L2 cache costs the same per
-candidate): the patch sums of the candidates that pass their bound, 2.3-2.8 a pixel and
-iteration at 640x480 (mostly those within 4 pixels of the match), which nearly all run to
-the last row.  A uniform window's bound statistics come from exact integer window sums
-(:func:`box_statistics`).
+candidates that pass their bound as well was slower: some 16 lines each.)  The rest of the
+time is the patch sums of the candidates that pass their bound, 2.2-2.8 a pixel and
+iteration at 640x480 (mostly those within 16 pixels of the match), which nearly all run to
+the last row, and still the bound loads: a perf profile of the column sweeps has a quarter
+of their samples stalled on them, and a 160x120 target, whose bounds fit the L2 cache, costs
+two thirds as much per far candidate.  A uniform window's bound statistics come from exact
+integer window sums (:func:`box_statistics`).
 
 Races: a sweep updates the field in place, but each of its tasks (a row, or a block of columns)
 reads and writes only its own pixels, so the result does not depend on how tasks are shared
@@ -557,12 +558,14 @@ def upsample_field(coarse, ht, wt, fine):
 @parallel_kernel
 def box_statistics(img, r, q, out):
     """The patch means and spread of :func:`~.patchmatch.problem`'s bound for a uniform
-    window over integer features: *img* ``(H, W, C)`` int16 (the values ``q x``), *out*
-    ``(H, W, C + 1)`` float32 gets the mean of every channel of x over each pixel's
-    ``(2r+1)^2`` window (clamped to the border, replicated edge) and the spread
-    ``sqrt(sum_c var_c)``.  The window sums of the integers and of their squares are exact in
-    64-bit integers, so ``n sum x^2 - (sum x)^2`` does not cancel.  Each row sums its
-    window's rows column by column, then slides along the row (one value in, one out)."""
+    window over integer features: *img* ``(H, W, C)`` int16 (the quantized values
+    ``v = round(q (x - c))``), *out* ``(H, W, C + 1)`` float32 gets the mean of every
+    channel of ``v / q`` over each pixel's ``(2r+1)^2`` window (clamped to the border,
+    replicated edge) and the spread ``sqrt(sum_c var_c)`` (the offset ``c`` cancels in the
+    bound's differences).  The window sums of the integers and of their squares are exact in
+    64-bit integers, so ``n sum v^2 - (sum v)^2`` does not cancel.  A task of
+    :data:`STATISTICS_ROWS` rows keeps the column sums of its window's rows and slides them
+    down (one row in, one out); each row then slides along (one column in, one out)."""
     h, w, c = img.shape
     n = (2 * r + 1) * (2 * r + 1)
     scale = 1.0 / (n * q)
