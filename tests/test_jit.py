@@ -163,3 +163,56 @@ def test_a_cached_kernel_is_compiled_again_when_a_kernel_it_calls_changes(tmp_pa
     callee.write_text("from brushwork.jit import kernel\n\n@kernel\ndef f(x):\n"
                       "    return x + 2\n\n\n")  # another size, whatever the clock says
     assert run() == "24"
+
+
+def _every_call(monkeypatch, items: int):
+    """The orientation fill and bilinear samples (every kernel called through jit.sized), in
+    parallel (*items* 0) or by the serial twins (*items* huge)."""
+    import numpy as np
+    from skimage import data
+
+    import brushwork
+    from brushwork import jit
+    from brushwork.fields.orientation import fill_orientation
+    from brushwork.strokes.litwinowicz import bilinear_colors
+
+    monkeypatch.setattr(jit, "PARALLEL_ITEMS", items)
+    img = brushwork.as_float32(data.astronaut()[80:176, 140:268])
+    rng = np.random.default_rng(3)
+    angle = rng.uniform(0, np.pi, img.shape[:2])
+    tangent = np.stack([np.cos(angle), np.sin(angle)], -1).astype(np.float32)
+    known = rng.random(img.shape[:2]) < 0.02
+    x = rng.uniform(-2, 130, 500).astype(np.float32)
+    y = rng.uniform(-2, 98, 500).astype(np.float32)
+    return [fill_orientation(tangent, known), fill_orientation(tangent, ~known),
+            bilinear_colors(img, x, y)]
+
+
+def test_a_kernels_serial_twin_gives_the_bits_of_the_parallel_kernel(monkeypatch):
+    """jit.sized runs a parallel kernel's serial twin for calls with little work (a launch of
+    the thread pool costs more); the twin is the same function without ``prange`` threads and
+    must give the same bits, so the size of a call never changes a picture.  (Not every
+    kernel's does: with the fast-math flags, LLVM vectorizes the two differently, and the
+    twins of the orientation fill's prolongation, the stroke flattening, the render's segment
+    table and Hertzmann's kernels were a rounding off; those are not called through sized.)"""
+    from brushwork import jit
+
+    parallel = _every_call(monkeypatch, 0)
+    serial = _every_call(monkeypatch, 1 << 62)
+    for a, b in zip(parallel, serial):
+        assert a.dtype == b.dtype and a.shape == b.shape
+        assert a.tobytes() == b.tobytes()
+    twins = {k.py_func.__qualname__ for k in jit._TWINS.values()}
+    assert {"jacobi_step_serial", "restrict_serial", "doubled_angle_serial",
+            "tangent_from_doubled_serial", "sample_rgb_serial"} <= twins
+
+
+def test_sized_picks_the_twin_below_the_threshold_only():
+    from brushwork import jit
+    from brushwork.strokes import _sampling_kernels as K
+
+    assert jit.sized(K.sample_rgb, jit.PARALLEL_ITEMS) is K.sample_rgb
+    twin = jit.sized(K.sample_rgb, jit.PARALLEL_ITEMS - 1)
+    assert twin is jit.sized(K.sample_rgb, 10)  # made once
+    assert twin.py_func.__qualname__ == "sample_rgb_serial"
+    assert "parallel" not in twin._options

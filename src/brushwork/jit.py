@@ -33,7 +33,8 @@ import sys
 import threading
 import types
 
-__all__ = ["kernel", "parallel_kernel", "prange", "compile_seconds", "numba_loaded"]
+__all__ = ["kernel", "parallel_kernel", "sized", "PARALLEL_ITEMS", "prange", "compile_seconds",
+           "numba_loaded"]
 
 logger = logging.getLogger("brushwork")
 os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")  # before anyone starts numba's pool
@@ -153,6 +154,7 @@ _FASTMATH = {"nsz", "arcp", "contract", "afn"}
 
 
 _KERNEL_MODULES: set[str] = set()  # the modules declaring kernels with the decorators here
+_OPTIONS: dict = {}  # each kernel's Python function -> its declared numba options
 
 
 class LazyKernel:
@@ -172,7 +174,7 @@ class LazyKernel:
     def __init__(self, fn, options) -> None:
         self.py_func = fn
         _KERNEL_MODULES.add(fn.__module__)
-        self._options = options
+        _OPTIONS[fn] = self._options = options
         self._dispatcher = None
         functools.update_wrapper(self, fn)
 
@@ -332,8 +334,55 @@ def kernel(fn=None, /, **options):
 
 
 def parallel_kernel(fn=None, /, **options):
-    """Parallel nopython kernel (``prange`` over rows), cached on disk."""
+    """Parallel nopython kernel (``prange`` over rows), cached on disk.  Where it may be called
+    with little work, call it through :func:`sized`."""
     return kernel(fn, parallel=True, **options)
+
+
+# Below this many items of work (pixels, points, segments) a parallel kernel runs its serial
+# twin (:func:`sized`).  A launch of numba's workqueue pool costs 0.2-0.5 ms here (its threads
+# sleep between launches and are woken through the hypervisor) whatever the work, against
+# 3 us for OpenMP's spinning threads, which the project cannot use (DESIGN.md: they made a
+# kernel 6.6x slower beside a busy process).  In the video pipeline, where decoding, flow and
+# encoding threads hold the other core, the orientation fill's 184 Jacobi sweeps a frame of
+# 640 x 272 (most of them on coarse levels) took 55 ms in parallel and 10 ms serial, and the
+# 16 calls a frame of bilinear sampling of carried strokes 19 ms against 1.5 ms.
+PARALLEL_ITEMS = 1 << 18
+
+_TWINS: dict = {}
+_TWINS_LOCK = threading.Lock()
+
+
+def _serial_twin(k) -> LazyKernel:
+    """The serial twin of the parallel kernel *k* (a lazy kernel or its dispatcher): the same
+    Python function compiled without ``parallel`` (``prange`` is then ``range``), cached on disk
+    under its own name (``<name>_serial``: numba keys its cache files by the function's name,
+    and the two must not share them)."""
+    fn = k.py_func
+    twin = _TWINS.get(fn)
+    if twin is None:
+        with _TWINS_LOCK:
+            twin = _TWINS.get(fn)
+            if twin is None:
+                options = dict(_OPTIONS[fn])  # as declared (a dispatcher's have numba's own)
+                options.pop("parallel", None)
+                copy = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_serial",
+                                          fn.__defaults__, fn.__closure__)
+                copy.__qualname__ = fn.__qualname__ + "_serial"
+                copy.__module__, copy.__doc__ = fn.__module__, fn.__doc__
+                twin = _TWINS[fn] = LazyKernel(copy, options)
+    return twin
+
+
+def sized(k, items: int):
+    """The parallel kernel *k* for a call with *items* items of work (pixels, points...): *k*
+    itself from :data:`PARALLEL_ITEMS` on, its serial twin below (a parallel launch costs more
+    than such a call's work).  Only for kernels whose twin gives the same bits, so that the
+    size of a call never changes a picture: no reduction across ``prange`` iterations, and
+    checked, since under the fast-math flags LLVM may vectorize the two compiles differently
+    (the twins of the orientation fill's prolongation and of Hertzmann's stroke growth were
+    a rounding off).  tests/test_jit.py checks every kernel called through here."""
+    return k if items >= PARALLEL_ITEMS else _serial_twin(k)
 
 
 class _CompileAnnouncer:

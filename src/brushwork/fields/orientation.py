@@ -40,6 +40,7 @@ import numpy as np
 
 from .. import debug
 from ..errors import InputError
+from ..jit import sized
 
 __all__ = ["guide_field", "guide_tangent", "fill_orientation", "gradient_tangent",
            "stroke_orientation"]
@@ -129,7 +130,7 @@ def _restrict(K, c, s, known):
     oc = np.empty((hh, ww), np.float32)
     os_ = np.empty((hh, ww), np.float32)
     ok = np.empty((hh, ww), np.bool_)
-    K.restrict(c, s, known, oc, os_, ok)
+    sized(K.restrict, c.size)(c, s, known, oc, os_, ok)
     return oc, os_, ok
 
 
@@ -137,8 +138,9 @@ def _smooth(K, c, s, known, sweeps):
     """*sweeps* damped Jacobi iterations (ping-pong buffers); returns the result planes."""
     free = (~known).astype(np.float32)
     oc, os_ = np.empty_like(c), np.empty_like(s)
+    step = sized(K.jacobi_step, c.size)  # (a sweep of a coarse level is less than a launch)
     for _ in range(sweeps):
-        K.jacobi_step(c, s, free, _OMEGA, oc, os_)
+        step(c, s, free, _OMEGA, oc, os_)
         c, oc, s, os_ = oc, c, os_, s
     return c, s
 
@@ -172,7 +174,7 @@ def fill_orientation(tangent: np.ndarray, known: np.ndarray) -> np.ndarray:
         return t.copy()
     h, w = known.shape
     c0, s0 = np.empty((h, w), np.float32), np.empty((h, w), np.float32)
-    K.doubled_angle(t, known, c0, s0)
+    sized(K.doubled_angle, h * w)(t, known, c0, s0)
     levels = [(c0, s0, known)]
     while max(levels[-1][0].shape) > _COARSEST:
         levels.append(_restrict(K, *levels[-1]))
@@ -184,11 +186,11 @@ def fill_orientation(tangent: np.ndarray, known: np.ndarray) -> np.ndarray:
     for depth in range(len(levels) - 2, -1, -1):
         lc, ls, lk = levels[depth]
         fc, fs = lc.copy(), ls.copy()
-        K.prolong(c, lk, fc)
+        K.prolong(c, lk, fc)  # (not sized: its serial twin rounds some lerps differently)
         K.prolong(s, lk, fs)
         c, s = _smooth(K, fc, fs, lk, min(_FINE_SWEEPS << depth, _MAX_SWEEPS))
     out = np.empty_like(t)
-    K.tangent_from_doubled(c, s, t, known, out)
+    sized(K.tangent_from_doubled, h * w)(c, s, t, known, out)
     return out
 
 

@@ -43,6 +43,7 @@ from ..fields.blur import gaussian_blur
 from ..fields.orientation import stroke_orientation
 from ..guides import check_mask
 from ..image import check_image, luma, to_rgb
+from ..jit import sized
 from ..params import param
 from ..registry import register
 from ..rng import as_generator
@@ -139,7 +140,7 @@ def bilinear_colors(rgb: np.ndarray, x: np.ndarray, y: np.ndarray) -> np.ndarray
     from . import _sampling_kernels as K
 
     out = np.empty((np.size(x), 3), np.float32)
-    K.sample_rgb(rgb, x, y, out)
+    sized(K.sample_rgb, np.size(x))(rgb, x, y, out)
     return out
 
 
