@@ -193,8 +193,8 @@ def test_a_kernels_serial_twin_gives_the_bits_of_the_parallel_kernel(monkeypatch
     the thread pool costs more); the twin is the same function without ``prange`` threads and
     must give the same bits, so the size of a call never changes a picture.  (Not every
     kernel's does: with the fast-math flags, LLVM vectorizes the two differently, and the
-    twins of the orientation fill's prolongation, the stroke flattening, the render's segment
-    table and Hertzmann's kernels were a rounding off; those are not called through sized.)"""
+    twins of the stroke flattening, the render's segment table and Hertzmann's kernels were a
+    rounding off; those are not called through sized.)"""
     from brushwork import jit
 
     parallel = _every_call(monkeypatch, 0)

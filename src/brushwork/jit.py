@@ -380,8 +380,8 @@ def sized(k, items: int):
     than such a call's work).  Only for kernels whose twin gives the same bits, so that the
     size of a call never changes a picture: no reduction across ``prange`` iterations, and
     checked, since under the fast-math flags LLVM may vectorize the two compiles differently
-    (the twins of the orientation fill's prolongation and of Hertzmann's stroke growth were
-    a rounding off).  tests/test_jit.py checks every kernel called through here."""
+    (the twins of Hertzmann's stroke growth and of the render's segment table were a
+    rounding off).  tests/test_jit.py checks every kernel called through here."""
     return k if items >= PARALLEL_ITEMS else _serial_twin(k)
 
 

@@ -90,13 +90,16 @@ def restrict(c, s, known, oc, os, ok):
             os[j, i] = ss / n if n > 0 else np.float32(0.0)
 
 
-@parallel_kernel
+@kernel
 def prolong(coarse, known, fine):
     """Unknown pixels of *fine* get the bilinear interpolation of the coarse grid (fine pixel
-    ``x`` sits at coarse coordinate ``(x - 0.5) / 2``); known ones keep their value."""
+    ``x`` sits at coarse coordinate ``(x - 0.5) / 2``); known ones keep their value.  Serial:
+    a call is a fraction of a millisecond at 640 x 272, less than a parallel launch (1.7 ms a
+    call in the video pipeline, ten a frame), and its compile for ``jit.sized`` rounded some
+    interpolations differently from the parallel one."""
     h, w = fine.shape
     hh, ww = coarse.shape
-    for y in prange(h):
+    for y in range(h):
         cy = min(max((y - 0.5) * 0.5, 0.0), hh - 1.0)
         y0 = min(int(cy), max(hh - 2, 0))
         y1 = min(y0 + 1, hh - 1)

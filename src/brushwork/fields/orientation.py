@@ -186,7 +186,7 @@ def fill_orientation(tangent: np.ndarray, known: np.ndarray) -> np.ndarray:
     for depth in range(len(levels) - 2, -1, -1):
         lc, ls, lk = levels[depth]
         fc, fs = lc.copy(), ls.copy()
-        K.prolong(c, lk, fc)  # (not sized: its serial twin rounds some lerps differently)
+        K.prolong(c, lk, fc)
         K.prolong(s, lk, fs)
         c, s = _smooth(K, fc, fs, lk, min(_FINE_SWEEPS << depth, _MAX_SWEEPS))
     out = np.empty_like(t)
