@@ -108,10 +108,15 @@ def bezier_fill(points, offsets, curve, seg_off, alpha, out):
                 out[g, q, 1] = c[2 * q + 1]
 
 
-@parallel_kernel
+@kernel
 def flatten_count(points, offsets, curve, nseg, alpha, tol, count):
-    """Number of polyline vertices of each stroke (all segments' pieces + the end point)."""
-    for s in prange(offsets.size - 1):
+    """Number of polyline vertices of each stroke (all segments' pieces + the end point).
+
+    Serial, as :func:`flatten_fill`: a painting's strokes are flattened in about a
+    millisecond, and in the video pipeline, where the decoding, flow and encoding threads
+    hold the other core, a parallel launch cost more than that (2.5 ms a call, 3-6 calls a
+    frame); ``jit.sized``'s serial twin was a rounding off the parallel compile."""
+    for s in range(offsets.size - 1):
         base = offsets[s]
         m = offsets[s + 1] - base
         total = 1
@@ -121,10 +126,11 @@ def flatten_count(points, offsets, curve, nseg, alpha, tol, count):
         count[s] = total
 
 
-@parallel_kernel
+@kernel
 def flatten_fill(points, offsets, curve, nseg, alpha, tol, voff, vx, vy):
-    """Vertices of each stroke's polyline at ``voff`` (as counted by :func:`flatten_count`)."""
-    for s in prange(offsets.size - 1):
+    """Vertices of each stroke's polyline at ``voff`` (as counted by :func:`flatten_count`;
+    serial for the same reason)."""
+    for s in range(offsets.size - 1):
         base = offsets[s]
         m = offsets[s + 1] - base
         k = voff[s]

@@ -84,7 +84,7 @@ def _store_halfplane(table, k, col, nx, ny, c):
     table[k, col + 2] = c
 
 
-@parallel_kernel
+@kernel
 def segment_table(vx, vy, voff, rad, height, width, table, sint, arc):
     """Per polyline segment: geometry and the half-planes bounding the pixels it must evaluate.
 
@@ -98,9 +98,11 @@ def segment_table(vx, vy, voff, rad, height, width, table, sint, arc):
     segment, both evaluate their whole capsule there, so the minimum stays exact on tight turns.
     Also writes each stroke's ``sint`` record: first vertex, segment count and row range
     (``ylo > yhi`` for strokes off the canvas), and *arc*: the arc length from the stroke's
-    first vertex at every vertex.
+    first vertex at every vertex.  Serial, as the stroke flattening
+    (:func:`~._curves_kernels.flatten_count`): a millisecond or two for a painting, less than
+    a parallel launch costs beside the video pipeline's threads.
     """
-    for s in prange(voff.size - 1):
+    for s in range(voff.size - 1):
         v0 = voff[s]
         last = voff[s + 1] - 1
         reach = rad[s] + np.float32(0.5)
