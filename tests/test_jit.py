@@ -202,7 +202,7 @@ def test_a_kernels_serial_twin_gives_the_bits_of_the_parallel_kernel(monkeypatch
     for a, b in zip(parallel, serial):
         assert a.dtype == b.dtype and a.shape == b.shape
         assert a.tobytes() == b.tobytes()
-    twins = {k.py_func.__qualname__ for k in jit._TWINS.values()}
+    twins = {twin.py_func.__qualname__ for _, twin in jit._TWINS.values()}
     assert {"jacobi_step_serial", "restrict_serial", "doubled_angle_serial",
             "tangent_from_doubled_serial", "sample_rgb_serial"} <= twins
 
@@ -216,3 +216,26 @@ def test_sized_picks_the_twin_below_the_threshold_only():
     assert twin is jit.sized(K.sample_rgb, 10)  # made once
     assert twin.py_func.__qualname__ == "sample_rgb_serial"
     assert "parallel" not in twin._options
+
+
+
+TWINS = """
+import numpy as np
+from brushwork import jit
+from brushwork.strokes.litwinowicz import bilinear_colors
+bilinear_colors(np.zeros((4, 4, 3), np.float32), np.zeros(3, np.float32), np.zeros(3, np.float32))
+(k, twin), = jit._TWINS.values()
+print("before", len(twin.signatures), len(k.signatures))
+jit.compile_parallel_of_twins()
+print("after", set(twin.signatures) <= set(k.signatures))
+"""
+
+
+def test_warmup_compiles_the_parallel_kernels_whose_twins_ran():
+    """brushwork warmup renders tiny pictures, which run only the serial twins; it then
+    compiles their parallel kernels too (jit.compile_parallel_of_twins, at the end of each
+    warmup task), so a first full-sized picture compiles nothing."""
+    out = subprocess.run([sys.executable, "-c", TWINS], capture_output=True, text=True,
+                         timeout=600, check=True).stdout
+    assert "before 1 0" in out  # a small call ran the twin alone
+    assert "after True" in out

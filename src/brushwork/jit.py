@@ -33,8 +33,8 @@ import sys
 import threading
 import types
 
-__all__ = ["kernel", "parallel_kernel", "sized", "PARALLEL_ITEMS", "prange", "compile_seconds",
-           "numba_loaded"]
+__all__ = ["kernel", "parallel_kernel", "sized", "PARALLEL_ITEMS", "compile_parallel_of_twins",
+           "prange", "compile_seconds", "numba_loaded"]
 
 logger = logging.getLogger("brushwork")
 os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")  # before anyone starts numba's pool
@@ -370,8 +370,20 @@ def _serial_twin(k) -> LazyKernel:
                                           fn.__defaults__, fn.__closure__)
                 copy.__qualname__ = fn.__qualname__ + "_serial"
                 copy.__module__, copy.__doc__ = fn.__module__, fn.__doc__
-                twin = _TWINS[fn] = LazyKernel(copy, options)
-    return twin
+                twin = LazyKernel(copy, options)
+                _TWINS[fn] = (k, twin)
+                return twin
+    return twin[1]
+
+
+def compile_parallel_of_twins() -> None:
+    """Compile every parallel kernel whose serial twin ran in this process, for the twin's
+    signatures (and cache it on disk): ``brushwork warmup`` renders tiny pictures, which
+    :func:`sized` gives to the twins only, and a user's first full-sized picture must not
+    wait for the parallel kernels' compilation."""
+    for k, twin in list(_TWINS.values()):
+        for sig in twin.signatures:
+            k.compile(sig)
 
 
 def sized(k, items: int):

@@ -127,7 +127,7 @@ def run_task(task: Task) -> tuple[str, float, float]:
 
     import numpy as np
 
-    from ..jit import compile_seconds
+    from ..jit import compile_parallel_of_twins, compile_seconds
 
     t0, c0 = time.perf_counter(), compile_seconds()
     with tempfile.TemporaryDirectory(prefix="brushwork-warmup-", dir=_scratch()) as tmp:
@@ -170,6 +170,7 @@ def run_task(task: Task) -> tuple[str, float, float]:
                 for prev, curr in zip(frames, frames[1:]):
                     stylizer.step(curr, estimate_motion(prev, curr))
                 stylizer.set_state(stylizer.get_state())
+    compile_parallel_of_twins()  # the tiny pictures ran only the serial twins (jit.sized)
     return task.label, time.perf_counter() - t0, compile_seconds() - c0
 
 
