@@ -349,7 +349,7 @@ def parallel_kernel(fn=None, /, **options):
 # 16 calls a frame of bilinear sampling of carried strokes 19 ms against 1.5 ms.
 PARALLEL_ITEMS = 1 << 18
 
-_TWINS: dict = {}
+_TWINS: dict = {}  # a parallel kernel's function -> (the kernel, its serial twin)
 _TWINS_LOCK = threading.Lock()
 
 
@@ -359,21 +359,19 @@ def _serial_twin(k) -> LazyKernel:
     under its own name (``<name>_serial``: numba keys its cache files by the function's name,
     and the two must not share them)."""
     fn = k.py_func
-    twin = _TWINS.get(fn)
-    if twin is None:
+    entry = _TWINS.get(fn)
+    if entry is None:
         with _TWINS_LOCK:
-            twin = _TWINS.get(fn)
-            if twin is None:
+            entry = _TWINS.get(fn)
+            if entry is None:
                 options = dict(_OPTIONS[fn])  # as declared (a dispatcher's have numba's own)
                 options.pop("parallel", None)
                 copy = types.FunctionType(fn.__code__, fn.__globals__, fn.__name__ + "_serial",
                                           fn.__defaults__, fn.__closure__)
                 copy.__qualname__ = fn.__qualname__ + "_serial"
                 copy.__module__, copy.__doc__ = fn.__module__, fn.__doc__
-                twin = LazyKernel(copy, options)
-                _TWINS[fn] = (k, twin)
-                return twin
-    return twin[1]
+                entry = _TWINS[fn] = (k, LazyKernel(copy, options))
+    return entry[1]
 
 
 def compile_parallel_of_twins() -> None:
