@@ -82,9 +82,9 @@ from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
 from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
-                            carry_strokes, fade_factor, fresh_keys, half_size, join_columns,
-                            flat_half_raster, median_spacing, pack_strokes, paint_boxes,
-                            path_errors, path_lengths, sample_colors, share_on, take_columns, thin_out,
+                            carry_strokes, fade_factor, flat_half_raster, fresh_keys, half_size,
+                            join_columns, median_spacing, pack_strokes, paint_boxes, path_errors,
+                            path_lengths, sample_colors, share_on, take_columns, thin_out,
                             underpainting, unpack_strokes, without_specks)
 
 __all__ = ["CarriedPopulation"]
