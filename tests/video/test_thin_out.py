@@ -1,5 +1,6 @@
-"""Death by density (:func:`brushwork.video._stroke_video.thin_out`), whose loop over the
-points in random order is a numba kernel (``_stroke_video_kernels.thin_in_order``)."""
+"""Death by density (:func:`brushwork.video._stroke_video.thin_out`) and the births' distance
+tests, whose loops over the points run on a grid of cells in numba kernels
+(:class:`~brushwork.video._stroke_video.PointGrid`)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
 
-from brushwork.video._stroke_video import thin_out
+from brushwork.video._stroke_video import PointGrid, thin_out
 
 
 def _brute_force(xy, distance, rng):
@@ -40,3 +41,25 @@ def test_the_survivors_keep_the_distance():
     keep = thin_out(xy, 3.0, np.random.default_rng(4))
     assert 0 < keep.sum() < len(xy)
     assert not len(cKDTree(xy[keep]).query_pairs(3.0 * (1.0 - 1e-5)))
+
+
+@settings(max_examples=60, deadline=None)
+@given(st.integers(0, 150), st.integers(0, 40), st.floats(0.05, 30.0), st.integers(0, 2**31 - 1))
+def test_the_grids_tests_are_the_distances_point_by_point(n, m, distance, seed):
+    """Close points (a query point near a stored one; a point near an earlier one that is
+    kept), including points far apart, off the canvas and on top of each other."""
+    rng = np.random.default_rng(seed)
+    xy = rng.random((n, 2)) * rng.choice([5.0, 60.0, 3000.0])
+    xy[: n // 10] = xy[n // 10: 2 * (n // 10)]  # duplicates
+    q = rng.random((m, 2)) * 80 - 10
+    grid = PointGrid(xy, distance)
+    d = np.hypot(*(q[:, None, :] - xy[None, :, :]).transpose(2, 0, 1)) if n else np.zeros((m, 0))
+    assert np.array_equal(grid.near(q, distance), (d < distance).any(axis=1))
+    keep = np.ones(n, bool)
+    grid.thin(np.arange(n), distance, keep, earlier=True)
+    want = np.ones(n, bool)  # greedy in index order: born unless an earlier one born is close
+    for i in range(n):
+        dd = np.hypot(*(xy[:i][want[:i]] - xy[i]).T)
+        want[i] = not (dd <= distance).any()
+    assert np.array_equal(keep, want)
+    assert grid.any_close(distance) == bool(n and not want.all())

@@ -26,9 +26,10 @@ painting that the fresh one covers, and that have no stroke of their layer nearb
 
 Delaunay triangulation is OpenCV's ``Subdiv2D`` (Guibas-Stolfi) rather than
 ``scipy.spatial.Delaunay`` (Qhull): at 640 x 360 with 25 600 anchors it took 0.054 s against
-0.16-0.22 s here, and it runs on every frame.  Deaths use a k-d tree's close pairs: a point
-has a Delaunay neighbour closer than d exactly when it has any neighbour closer than d (the
-nearest-neighbour graph is part of the triangulation).
+0.16-0.22 s here, and it runs on every frame.  Deaths and the births' distance tests look
+for close points on a grid of cells (:class:`PointGrid`): a point has a Delaunay neighbour
+closer than d exactly when it has any neighbour closer than d (the nearest-neighbour graph
+is part of the triangulation).
 """
 
 from __future__ import annotations
@@ -45,7 +46,7 @@ from ..strokes.model import StrokeSet
 from .temporal import frame_seed
 
 __all__ = ["StrokeMotionParams", "StrokeVideo", "anchors", "carry_strokes",
-           "sample_colors", "recolor", "path_errors", "half_size", "paint_boxes", "path_lengths", "share_on", "thin_out", "fill_in", "big_triangles", "Triangulation",
+           "sample_colors", "recolor", "path_errors", "half_size", "paint_boxes", "path_lengths", "share_on", "thin_out", "fill_in", "PointGrid", "big_triangles", "Triangulation",
            "underpainting",
            "fresh_keys", "rng_state", "rng_from_state", "pack_strokes", "unpack_strokes",
            "median_spacing", "take_columns", "flat_half_raster", "join_columns", "without_specks", "BOX_COST"]
@@ -313,27 +314,73 @@ def median_spacing(xy: np.ndarray) -> float:
 def thin_out(xy: np.ndarray, distance: float, rng) -> np.ndarray:
     """Death by density: ``keep`` mask ``(n,)``.  Points are tested in random order; one that
     still has a living neighbour closer than *distance* dies."""
-    from scipy.spatial import cKDTree
-
     keep = np.ones(len(xy), bool)
     if len(xy) < 2:
         return keep
     # a hair under the distance: positions stored as float32 must not turn a birth placed at
     # exactly the distance into a death on the next frame
-    pairs = cKDTree(xy).query_pairs(distance * (1.0 - 1e-5), output_type="ndarray")
-    if not len(pairs):
+    r = distance * (1.0 - 1e-5)
+    grid = PointGrid(xy, r)
+    if not grid.any_close(r):  # (no draw from the generator then, as ever)
         return keep
-    from . import _stroke_video_kernels as K
-
     rank = rng.permutation(len(xy))
-    both = np.concatenate([pairs, pairs[:, ::-1]])
-    both = both[np.argsort(both[:, 0], kind="stable")]
-    starts = np.searchsorted(both[:, 0], np.arange(len(xy) + 1))
-    involved = np.unique(pairs)
-    K.thin_in_order(np.ascontiguousarray(involved[np.argsort(rank[involved])], np.int64),
-                    np.ascontiguousarray(starts, np.int64),
-                    np.ascontiguousarray(both[:, 1], np.int64), keep)
+    order = np.empty(len(xy), np.int64)
+    order[rank] = np.arange(len(xy))  # the points by increasing rank
+    grid.thin(order, r, keep)
     return keep
+
+
+class PointGrid:
+    """Points ``(n, 2)`` bucketed into square cells at least a distance wide, for the
+    density tests of births and deaths (:func:`thin_out`, :func:`fill_in`): a point's
+    neighbours within the distance lie in its 3 x 3 cells.  Built and queried by compiled
+    loops (``_stroke_video_kernels``); a k-d tree's close pairs and the NumPy around them
+    cost 8 ms a frame for a painting's 15 000 anchors at 640 x 272, this a tenth."""
+
+    def __init__(self, xy, distance: float):
+        from . import _stroke_video_kernels as K
+
+        self.xy = np.ascontiguousarray(np.asarray(xy, np.float64).reshape(-1, 2))
+        n = len(self.xy)
+        lo = self.xy.min(axis=0) if n else np.zeros(2)
+        extent = (self.xy.max(axis=0) - lo) if n else np.zeros(2)
+        cell = max(float(distance), 1e-6)
+        # at most about four cells a point: wider cells are as right, only slower
+        while np.prod(np.floor(extent / cell) + 1) > 4 * n + 65536:
+            cell *= 2.0
+        self.cell, (self.x0, self.y0) = cell, (float(lo[0]), float(lo[1]))
+        self.gw, self.gh = (int(v) for v in np.floor(extent / cell) + 1)
+        self.starts = np.empty(self.gw * self.gh + 1, np.int64)
+        self.members = np.empty(n, np.int64)
+        K.grid_cells(self.xy, self.x0, self.y0, cell, self.gw, self.gh, self.starts,
+                     self.members)
+
+    def _geometry(self):
+        return self.x0, self.y0, self.cell, self.gw, self.gh, self.starts, self.members
+
+    def thin(self, order, distance: float, keep, earlier: bool = False) -> int:
+        """Deaths in *order*: a point dies (``keep`` set False) when a living point lies
+        within *distance* (at most; any, or with *earlier* one of a smaller index).  Returns
+        how many died."""
+        from . import _stroke_video_kernels as K
+
+        return int(K.thin_on_grid(self.xy, np.ascontiguousarray(order, np.int64),
+                                  *self._geometry(), float(distance) ** 2, bool(earlier), keep))
+
+    def any_close(self, distance: float) -> bool:
+        """Whether two of the points lie within *distance* of each other."""
+        return self.thin(np.arange(len(self.xy)), distance, np.ones(len(self.xy), bool),
+                         earlier=True) > 0
+
+    def near(self, q, distance: float) -> np.ndarray:
+        """Bool ``(m,)``: whether some point lies closer than *distance* to each of *q*."""
+        from . import _stroke_video_kernels as K
+
+        q = np.ascontiguousarray(np.asarray(q, np.float64).reshape(-1, 2))
+        out = np.zeros(len(q), bool)
+        if len(q) and len(self.xy):
+            K.near_on_grid(q, self.xy, *self._geometry(), float(distance) ** 2, out)
+        return out
 
 
 def _serpentine(xy: np.ndarray, band: float = 12.0) -> np.ndarray:
@@ -394,27 +441,22 @@ def fill_in(xy: np.ndarray, shape: tuple[int, int], max_area: float, distance: f
     (:func:`big_triangles`) larger than *max_area*, repeated up to *passes* times with the new
     points included.  A centroid closer than *distance* to a point (old or new; new ones are
     taken in random order) or refused by ``accept(candidates) -> bool mask`` is not born."""
-    from scipy.spatial import cKDTree
-
     h, w = shape
     pts = np.asarray(xy, np.float64).reshape(-1, 2)
-    tri, tree, born = Triangulation(shape, pts), cKDTree(pts) if len(pts) else None, []
+    tri, grid, born = Triangulation(shape, pts), PointGrid(pts, distance), []
     for _ in range(passes):
         c = np.clip(tri.centroids(max_area), 0.0, [w - 1.0, h - 1.0])
         if len(c) and accept is not None:
             c = c[accept(c)]
-        if len(c) and tree is not None:
-            c = c[tree.query(c, k=1)[0] >= distance]
-        for b in born:  # (few) points born in earlier passes
-            if len(c):
-                c = c[cKDTree(b).query(c, k=1)[0] >= distance]
+        if len(c):
+            c = c[~grid.near(c, distance)]
+        if len(c) and born:  # (few) points born in earlier passes
+            c = c[~PointGrid(np.concatenate(born), distance).near(c, distance)]
         if not len(c):
             break
         c = c[rng.permutation(len(c))]
-        keep = np.ones(len(c), bool)
-        for a, b in sorted(cKDTree(c).query_pairs(distance)):  # a < b: a is decided first
-            if keep[a]:
-                keep[b] = False
+        keep = np.ones(len(c), bool)  # a candidate close to an earlier one kept is not born
+        PointGrid(c, distance).thin(np.arange(len(c)), distance, keep, earlier=True)
         c = c[keep].astype(np.float32).astype(np.float64)  # as they will be stored
         born.append(c)
         tri.insert(c)

@@ -58,3 +58,87 @@ def thin_in_order(order, starts, neighbours, keep):
             if keep[neighbours[j]]:
                 keep[i] = False
                 break
+
+
+@kernel
+def grid_cells(xy, x0, y0, cell, gw, gh, starts, members):
+    """Bucket the points *xy* ``(n, 2)`` into the ``gh x gw`` cells of side *cell* from
+    ``(x0, y0)`` (points outside go to the nearest border cell): the points of cell ``c``
+    are ``members[starts[c]:starts[c + 1]]``, in increasing index (a counting sort)."""
+    n = xy.shape[0]
+    cid = np.empty(n, np.int64)
+    for c in range(starts.shape[0]):
+        starts[c] = 0
+    for i in range(n):
+        cx = min(max(int(np.floor((xy[i, 0] - x0) / cell)), 0), gw - 1)
+        cy = min(max(int(np.floor((xy[i, 1] - y0) / cell)), 0), gh - 1)
+        cid[i] = cy * gw + cx
+        starts[cid[i] + 1] += 1
+    for c in range(1, starts.shape[0]):
+        starts[c] += starts[c - 1]
+    fill = starts[:-1].copy()
+    for i in range(n):
+        members[fill[cid[i]]] = i
+        fill[cid[i]] += 1
+
+
+@kernel
+def thin_on_grid(xy, order, x0, y0, cell, gw, gh, starts, members, r2, earlier, keep):
+    """Deaths by density on a :func:`grid_cells` grid (cells at least the distance wide, so
+    a point's neighbours lie in its 3 x 3 cells): point ``order[k]`` dies (``keep`` False)
+    when a point still alive lies within ``sqrt(r2)`` of it -- any such point, or with
+    *earlier* only points of a smaller index (which are decided before it).  Returns the
+    number of points that died."""
+    died = 0
+    for k in range(order.shape[0]):
+        i = order[k]
+        if not keep[i]:
+            continue
+        px, py = xy[i, 0], xy[i, 1]
+        cx = min(max(int(np.floor((px - x0) / cell)), 0), gw - 1)
+        cy = min(max(int(np.floor((py - y0) / cell)), 0), gh - 1)
+        close = False
+        for gy in range(max(cy - 1, 0), min(cy + 2, gh)):
+            for gx in range(max(cx - 1, 0), min(cx + 2, gw)):
+                c = gy * gw + gx
+                for m in range(starts[c], starts[c + 1]):
+                    j = members[m]
+                    if j == i or not keep[j] or (earlier and j > i):
+                        continue
+                    dx, dy = xy[j, 0] - px, xy[j, 1] - py
+                    if dx * dx + dy * dy <= r2:
+                        close = True
+                        break
+                if close:
+                    break
+            if close:
+                break
+        if close:
+            keep[i] = False
+            died += 1
+    return died
+
+
+@kernel
+def near_on_grid(q, xy, x0, y0, cell, gw, gh, starts, members, r2, out):
+    """``out[k]``: whether a point of *xy* (bucketed by :func:`grid_cells`, cells at least
+    the distance wide) lies closer than ``sqrt(r2)`` to ``q[k]``."""
+    for k in range(q.shape[0]):
+        px, py = q[k, 0], q[k, 1]
+        cx = min(max(int(np.floor((px - x0) / cell)), 0), gw - 1)
+        cy = min(max(int(np.floor((py - y0) / cell)), 0), gh - 1)
+        hit = False
+        for gy in range(max(cy - 1, 0), min(cy + 2, gh)):
+            for gx in range(max(cx - 1, 0), min(cx + 2, gw)):
+                c = gy * gw + gx
+                for m in range(starts[c], starts[c + 1]):
+                    j = members[m]
+                    dx, dy = xy[j, 0] - px, xy[j, 1] - py
+                    if dx * dx + dy * dy < r2:
+                        hit = True
+                        break
+                if hit:
+                    break
+            if hit:
+                break
+        out[k] = hit
