@@ -81,11 +81,11 @@ from ..image import check_image, to_rgb
 from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
 from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
-from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
-                            carry_strokes, fade_factor, flat_half_raster, fresh_keys, half_size,
-                            join_columns, median_spacing, pack_strokes, paint_boxes, path_errors,
-                            path_lengths, sample_colors, share_on, take_columns, thin_out,
-                            underpainting, unpack_strokes, without_specks)
+from ._stroke_video import (PointGrid, StrokeMotionParams, age_and_fade, anchored_near,
+                            anchors, carry_strokes, fade_factor, flat_half_raster, fresh_keys,
+                            half_size, join_columns, median_spacing, pack_strokes, paint_boxes,
+                            path_errors, path_lengths, sample_colors, share_on, take_columns,
+                            thin_out, underpainting, unpack_strokes, without_specks)
 
 __all__ = ["CarriedPopulation"]
 
@@ -404,8 +404,6 @@ class CarriedPopulation:
         ink lines also where a quarter of their control points lie on *need* (a line about a
         pixel wide: its anchor alone on the place is a point test, and the lines killed
         there, by the same quarter, left a repainted place too light)."""
-        from scipy.spatial import cKDTree
-
         if fresh is None or not len(fresh):
             return
         fxy = anchors(fresh)
@@ -419,8 +417,8 @@ class CarriedPopulation:
             row = self._layer(g, fxy[fgroup == g], fresh.order[fgroup == g])
             mine = alive & (self.cols["group"] == g)
             if mine.any():
-                near = cKDTree(xy[mine]).query(fxy[sel], k=1)[0]
-                cand[sel[near < self.options.min_distance * self.layers["spacing"][row]]] = False
+                d = self.options.min_distance * self.layers["spacing"][row]
+                cand[sel[PointGrid(xy[mine], d).near(fxy[sel], d)]] = False
             sel = sel[cand[sel]]
             order[sel] = fresh_keys(rng, len(sel), self.layers["lo"][row],
                                     self.layers["hi"][row])
