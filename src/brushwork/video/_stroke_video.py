@@ -24,9 +24,11 @@ strokes whose paint reaches content that was not visible in the previous frame (
 ``valid`` mask: disocclusion, content coming in across a border) or a hole of the carried
 painting that the fresh one covers, and that have no stroke of their layer nearby.
 
-Delaunay triangulation is OpenCV's ``Subdiv2D`` (Guibas-Stolfi) rather than
-``scipy.spatial.Delaunay`` (Qhull): at 640 x 360 with 25 600 anchors it took 0.054 s against
-0.16-0.22 s here, and it runs on every frame.  Deaths and the births' distance tests look
+Delaunay triangulation is the project's own (:mod:`._delaunay_kernels`: Lawson's flips after
+each point inserted, compiled), not ``scipy.spatial.Delaunay`` (Qhull: 0.16-0.22 s for 25 600
+anchors at 640 x 360) nor OpenCV's ``Subdiv2D`` (15 ms for 19 000 centres at 640 x 272 and 1.4
+ms per triangle list, asked for once per subdivision pass and layer; this 9.6 ms and 0.1 ms),
+and it runs on every frame.  Deaths and the births' distance tests look
 for close points on a grid of cells (:class:`PointGrid`): a point has a Delaunay neighbour
 closer than d exactly when it has any neighbour closer than d (the nearest-neighbour graph
 is part of the triangulation).
@@ -384,49 +386,57 @@ class PointGrid:
 
 
 def _serpentine(xy: np.ndarray, band: float = 12.0) -> np.ndarray:
-    """An order of the points row band by row band, alternating direction: Subdiv2D walks from
-    the last point inserted, so a coherent order inserts 3-4x faster than a random one."""
+    """An order of the points row band by row band, alternating direction: an insertion walks
+    from the last point inserted, so a coherent order inserts 3-4x faster than a random one."""
     row = np.floor(xy[:, 1] / band).astype(np.int64)
     return np.lexsort((np.where(row % 2 == 0, xy[:, 0], -xy[:, 0]), row))
 
 
 class Triangulation:
     """Incremental Delaunay triangulation of points on a canvas of *shape* and its four corners
-    (OpenCV's ``Subdiv2D``; points are clipped onto the canvas)."""
+    (numba kernels, :mod:`._delaunay_kernels`; points are clipped onto the canvas and stored
+    as float32, as the centres are)."""
 
     def __init__(self, shape: tuple[int, int], xy=()):
-        import cv2
+        from . import _delaunay_kernels as K
 
-        self.h, self.w = shape
-        self.sub = cv2.Subdiv2D((-2, -2, self.w + 4, self.h + 4))
-        h, w = self.h, self.w
-        self.insert(np.array([[-0.5, -0.5], [w - 0.5, -0.5], [-0.5, h - 0.5], [w - 0.5, h - 0.5]]))
+        self.h, self.w = h, w = shape
+        self.xy = np.array([[-0.5, -0.5], [w - 0.5, -0.5], [-0.5, h - 0.5], [w - 0.5, h - 0.5]])
+        self.tri = np.empty(64, np.int64)
+        self.halfedges = np.empty(64, np.int64)
+        self.used = K.triangulate(self.xy, self.tri, self.halfedges)
         self.insert(np.asarray(xy, np.float64).reshape(-1, 2))
 
     def insert(self, xy: np.ndarray) -> None:
-        if len(xy):
-            p = np.clip(xy, -0.5, [self.w - 0.5, self.h - 0.5]).astype(np.float32)
-            self.sub.insert(p[_serpentine(p)])
+        from . import _delaunay_kernels as K
+
+        if not len(xy):
+            return
+        p = np.clip(xy, -0.5, [self.w - 0.5, self.h - 0.5]).astype(np.float32)
+        first = len(self.xy)
+        self.xy = np.concatenate([self.xy, p[_serpentine(p)].astype(np.float64)])
+        need = self.used + 6 * len(p)  # two more triangles a point
+        if need > len(self.tri):
+            size = max(need, 2 * len(self.tri))
+            self.tri = np.concatenate([self.tri, np.empty(size - len(self.tri), np.int64)])
+            self.halfedges = np.concatenate([self.halfedges,
+                                             np.empty(size - len(self.halfedges), np.int64)])
+        self.used = K.insert(self.xy, first, self.tri, self.halfedges, self.used,
+                             self.used - 3)
 
     def triangles(self, min_area: float = 0.0) -> np.ndarray:
-        """Triangles ``(m, 3, 2)`` of area above *min_area* (the outer virtual ones left out)."""
-        tri = self.sub.getTriangleList().reshape(-1, 3, 2).astype(np.float64)
-        x, y = tri[..., 0], tri[..., 1]
-        inside = ((x >= -0.51) & (x <= self.w - 0.49) & (y >= -0.51) & (y <= self.h - 0.49)).all(1)
-        tri = tri[inside]
+        """Triangles ``(m, 3, 2)`` of area above *min_area*."""
+        tri = self.xy[self.tri[:self.used].reshape(-1, 3)]
         e1, e2 = tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0]
         area = 0.5 * np.abs(e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0])
         return tri[area > min_area]
 
-
     def centroids(self, min_area: float = 0.0) -> np.ndarray:
-        """Centroids ``(m, 2)`` of :meth:`triangles` (the same triangles, in one compiled pass
-        over OpenCV's list: no per-triangle arrays)."""
-        from . import _stroke_video_kernels as K
+        """Centroids ``(m, 2)`` of :meth:`triangles` (in one compiled pass)."""
+        from . import _delaunay_kernels as K
 
-        tri = np.ascontiguousarray(self.sub.getTriangleList(), np.float32).reshape(-1, 6)
-        out = np.empty((len(tri), 2))
-        return out[:K.big_centroids(tri, float(self.w), float(self.h), float(min_area), out)]
+        out = np.empty((self.used // 3, 2))
+        return out[:K.big_centroids(self.xy, self.tri, self.used, float(min_area), out)]
 
 
 def big_triangles(xy: np.ndarray, shape: tuple[int, int], max_area: float) -> np.ndarray:
