@@ -388,8 +388,9 @@ class PointGrid:
 def _serpentine(xy: np.ndarray, band: float = 12.0) -> np.ndarray:
     """An order of the points row band by row band, alternating direction: an insertion walks
     from the last point inserted, so a coherent order inserts 3-4x faster than a random one."""
-    row = np.floor(xy[:, 1] / band).astype(np.int64)
-    return np.lexsort((np.where(row % 2 == 0, xy[:, 0], -xy[:, 0]), row))
+    row = np.floor(xy[:, 1] / band)
+    x = np.asarray(xy[:, 0], np.float64)  # (one sort of one key: half the time of a lexsort)
+    return np.argsort(row * 1e6 + np.where(row % 2 == 0, x, 1e5 - x), kind="stable")
 
 
 class Triangulation:

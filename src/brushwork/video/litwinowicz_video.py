@@ -105,6 +105,7 @@ class GrownPopulation:
         self.color_smoothing = float(color_smoothing)
         self.shape = None
         self.cur = None
+        self._under = None  # the underpainting of the frame being advanced, made beside
 
     # -- hooks of Hays & Essa
     def allowed(self, layer: int, fields, xy, living: bool = False) -> np.ndarray:
@@ -179,7 +180,11 @@ class GrownPopulation:
         cols["x"], cols["y"] = xy[:, 0], xy[:, 1]
         inside = (xy[:, 0] >= 0) & (xy[:, 0] <= w - 1) & (xy[:, 1] >= 0) & (xy[:, 1] <= h - 1)
         xy = xy.astype(np.float64)
-        fields = stroke_fields(frame, self.p)
+        # Where births and deaths go by density alone (Litwinowicz's own bookkeeping: no
+        # ``allowed`` of a subclass looks at the fields), the new frame's fields are made on
+        # another core meanwhile, with the canvas of the render (:func:`_beside`); the randomness is drawn here only.
+        beside = _beside(frame, self.p, self._under_sigma()) if self._by_density() else None
+        fields = stroke_fields(frame, self.p) if beside is None else None
         dying = ~vis
         living = vis & (cols["fade"] < 0)
         for layer in range(len(self.scales)):
@@ -197,7 +202,18 @@ class GrownPopulation:
                 keys = fresh_keys(rng, len(new), *self.ranges[layer])
                 self.cols = join_columns(self.cols, self._draw(rng, new, layer, keys))
                 xy = np.concatenate([xy, new])
+        if beside is not None:
+            fields, self._under = beside.result()
         self._paint(frame, fields, np.arange(len(xy)) >= n)
+
+    def _under_sigma(self):
+        """The blur of the canvas the strokes are painted on (None: the frame's mean)."""
+        return self.p.spacing if self.options.underpaint else None
+
+    def _by_density(self) -> bool:
+        """Whether births and deaths look at nothing but the centres (no subclass's
+        :meth:`allowed`)."""
+        return type(self).allowed is GrownPopulation.allowed
 
     def _paint(self, frame, fields, fresh) -> None:
         c = self.cols
@@ -218,8 +234,10 @@ class GrownPopulation:
     def render(self, frame, seed) -> np.ndarray:
         from ..strokes.render import rasterize, render_strokes
 
-        canvas = underpainting(frame, self.p.spacing) if self.options.underpaint else \
-            tuple(float(v) for v in frame.reshape(-1, 3).mean(axis=0))
+        made, self._under = self._under, None  # (made beside the births, for this frame)
+        sigma = self._under_sigma()
+        canvas = tuple(float(v) for v in frame.reshape(-1, 3).mean(axis=0)) if sigma is None \
+            else made if made is not None else underpainting(frame, sigma)
         if self.fade_frames > 0:
             # Fading strokes fade over paint, not over the blurred underpainting: the settled
             # strokes of the first layer (not fading in or out) are laid first as a flat base
@@ -256,6 +274,34 @@ class GrownPopulation:
         self.cols = {k: np.array(v) for k, v in d["cols"].items()}
         self.ranges, self.next_id = np.array(d["ranges"]), int(d["next_id"])
         self.shape = tuple(int(v) for v in d["shape"])
+
+
+_POOL: list = []  # one worker thread, made on first use
+
+
+def _beside(frame, params, sigma):
+    """The frame's :func:`~brushwork.strokes.litwinowicz.stroke_fields` and its
+    :func:`~._stroke_video.underpainting` by *sigma* (None: none), started in a worker thread
+    (their kernels and OpenCV release the GIL) in the caller's context (debug views); None
+    where the stages of a render run in turn (a process given one core: see
+    :func:`~._pipeline.overlapping`).  Litwinowicz's births (a Delaunay triangulation of
+    19 000 centres at 640 x 272) and deaths took 25 ms a frame and the fields 17, one after
+    the other, with a core to spare."""
+    import contextvars
+    from concurrent.futures import ThreadPoolExecutor
+
+    from ._pipeline import overlapping
+
+    if not overlapping():
+        return None
+    if not _POOL:
+        _POOL.append(ThreadPoolExecutor(1, thread_name_prefix="brushwork-fields"))
+
+    def both():
+        under = None if sigma is None else underpainting(frame, sigma)
+        return stroke_fields(frame, params), under
+
+    return _POOL[0].submit(contextvars.copy_context().run, both)
 
 
 @register_temporal("litwinowicz", params=LitwinowiczVideoParams, kinds=("strokes",), rank=20,
