@@ -286,15 +286,16 @@ def test_a_blank_frame_without_strokes_is_carried_through(method):
     assert all(np.allclose(o, 1.0) for o in out)
 
 
-def test_litwinowicz_fields_made_beside_the_births_paint_the_same_frames(monkeypatch):
-    """The litwinowicz method makes the new frame's fields in a worker thread while the
-    births and deaths run (:func:`~brushwork.video.litwinowicz_video._beside`); in a process
-    given one core it makes them in turn.  The frames are the same."""
+@pytest.mark.parametrize("method", METHODS)
+def test_fields_made_beside_the_births_paint_the_same_frames(monkeypatch, method):
+    """The litwinowicz painter's methods make the new frame's fields in a worker thread
+    while the births and deaths run (:func:`~brushwork.video.litwinowicz_video._beside`); in
+    a process given one core they make them in turn.  The frames are the same."""
     from brushwork.video import _pipeline
 
     frames = [textured(shift=2 * t) for t in range(5)]
     motions = [None] + [Motion.translation(H, W, 2.0, 0.0)] * 4
-    beside = run(make("litwinowicz"), frames, motions)
+    beside = run(make(method), frames, motions)
     monkeypatch.setattr(_pipeline, "overlapping", lambda: False)
-    in_turn = run(make("litwinowicz"), frames, motions)
+    in_turn = run(make(method), frames, motions)
     assert all(np.array_equal(a, b) for a, b in zip(beside, in_turn))

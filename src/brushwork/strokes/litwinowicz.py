@@ -267,17 +267,24 @@ class StrokeFields(NamedTuple):
     source: np.ndarray      #: ``(H, W, 3)`` image the colours are sampled from
 
 
+def edge_gradients(image: np.ndarray, params: LitwinowiczParams):
+    """``(gx, gy, magnitude)``: the Sobel gradient of the blurred intensity of *image* and
+    its magnitude (float32), as :func:`stroke_fields` has them."""
+    gx, gy = sobel_gradients(blurred_intensity(check_image(image), params.blur_sigma))
+    return gx, gy, np.hypot(gx, gy).astype(np.float32)
+
+
 def stroke_fields(image: np.ndarray, params: LitwinowiczParams, *, orientation=None,
-                  emphasis=None) -> StrokeFields:
+                  emphasis=None, gradients=None) -> StrokeFields:
     """The fields of steps 3-4 for a contract *image* (see the module): gradient, orientation,
-    clipping magnitude, colour source.  Debug views ``edge-magnitude`` and those of
+    clipping magnitude, colour source (*gradients*: :func:`edge_gradients` of the image, if
+    already made).  Debug views ``edge-magnitude`` and those of
     :func:`~brushwork.fields.orientation.stroke_orientation`."""
     p = params
     img = check_image(image)
     h, w = img.shape[:2]
     rgb = to_rgb(img)
-    gx, gy = sobel_gradients(blurred_intensity(img, p.blur_sigma))
-    mag = np.hypot(gx, gy).astype(np.float32)
+    gx, gy, mag = edge_gradients(img, p) if gradients is None else gradients
     debug.view("edge-magnitude", mag, "scalar")
     tangent, _ = stroke_orientation(gx, gy, threshold=p.orientation_threshold,
                                     interpolate=p.interpolate, orientation=orientation)

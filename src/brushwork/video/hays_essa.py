@@ -106,6 +106,8 @@ class HaysEssaPopulation(GrownPopulation):
         super().__init__(params, options, scales, fade_frames=options.fade_frames,
                          color_smoothing=options.color_smoothing)
 
+    allowed_reads_magnitude = True
+
     def allowed(self, layer, fields, xy, living=False):
         if layer == 0:
             return np.ones(len(xy), bool)

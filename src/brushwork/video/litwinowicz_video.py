@@ -50,6 +50,7 @@ The paper's frame-to-frame colour is sampled anew, as here.
 
 from __future__ import annotations
 
+from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
@@ -57,8 +58,8 @@ import numpy as np
 from ..params import param
 from ..references import cite
 from ..strokes.curves import CURVES
-from ..strokes.litwinowicz import (LitwinowiczParams, grow_strokes, seed_grid,
-                                   stroke_colors, stroke_directions, stroke_fields)
+from ..strokes.litwinowicz import (LitwinowiczParams, edge_gradients, grow_strokes,
+                                   seed_grid, stroke_colors, stroke_directions, stroke_fields)
 from ..strokes.model import StrokeSet
 from ._carried import CarriedPopulation
 from ._paint_over_strokes import move_points
@@ -108,8 +109,12 @@ class GrownPopulation:
         self._under = None  # the underpainting of the frame being advanced, made beside
 
     # -- hooks of Hays & Essa
+    #: whether :meth:`allowed` reads the fields' edge magnitude (and nothing else of them)
+    allowed_reads_magnitude = False
+
     def allowed(self, layer: int, fields, xy, living: bool = False) -> np.ndarray:
-        """Where a stroke of *layer* may be born (or, *living*, go on living): everywhere."""
+        """Where a stroke of *layer* may be born (or, *living*, go on living): everywhere.
+        *fields* holds the frame's edge magnitude at least (see :attr:`allowed_reads_magnitude`)."""
         return np.ones(len(xy), bool)
 
     def geometry(self, fields, cols, fresh) -> tuple[np.ndarray, np.ndarray]:
@@ -180,11 +185,14 @@ class GrownPopulation:
         cols["x"], cols["y"] = xy[:, 0], xy[:, 1]
         inside = (xy[:, 0] >= 0) & (xy[:, 0] <= w - 1) & (xy[:, 1] >= 0) & (xy[:, 1] <= h - 1)
         xy = xy.astype(np.float64)
-        # Where births and deaths go by density alone (Litwinowicz's own bookkeeping: no
-        # ``allowed`` of a subclass looks at the fields), the new frame's fields are made on
-        # another core meanwhile, with the canvas of the render (:func:`_beside`); the randomness is drawn here only.
-        beside = _beside(frame, self.p, self._under_sigma()) if self._by_density() else None
-        fields = stroke_fields(frame, self.p) if beside is None else None
+        # The births and deaths read the centres and at most the edge magnitude (Hays &
+        # Essa's strong-edge layers): the rest of the new frame's fields (the orientation
+        # fill) is made on another core meanwhile, with the canvas of the render
+        # (:func:`_beside`); the randomness is drawn here only.
+        grads = edge_gradients(frame, self.p) if self.allowed_reads_magnitude else None
+        beside = _beside(frame, self.p, self._under_sigma(), grads)
+        fields = stroke_fields(frame, self.p, gradients=grads) if beside is None else \
+            None if grads is None else SimpleNamespace(magnitude=grads[2])
         dying = ~vis
         living = vis & (cols["fade"] < 0)
         for layer in range(len(self.scales)):
@@ -209,11 +217,6 @@ class GrownPopulation:
     def _under_sigma(self):
         """The blur of the canvas the strokes are painted on (None: the frame's mean)."""
         return self.p.spacing if self.options.underpaint else None
-
-    def _by_density(self) -> bool:
-        """Whether births and deaths look at nothing but the centres (no subclass's
-        :meth:`allowed`)."""
-        return type(self).allowed is GrownPopulation.allowed
 
     def _paint(self, frame, fields, fresh) -> None:
         c = self.cols
@@ -279,14 +282,14 @@ class GrownPopulation:
 _POOL: list = []  # one worker thread, made on first use
 
 
-def _beside(frame, params, sigma):
-    """The frame's :func:`~brushwork.strokes.litwinowicz.stroke_fields` and its
-    :func:`~._stroke_video.underpainting` by *sigma* (None: none), started in a worker thread
-    (their kernels and OpenCV release the GIL) in the caller's context (debug views); None
-    where the stages of a render run in turn (a process given one core: see
-    :func:`~._pipeline.overlapping`).  Litwinowicz's births (a Delaunay triangulation of
-    19 000 centres at 640 x 272) and deaths took 25 ms a frame and the fields 17, one after
-    the other, with a core to spare."""
+def _beside(frame, params, sigma, gradients=None):
+    """The frame's :func:`~brushwork.strokes.litwinowicz.stroke_fields` (from its
+    *gradients*, if made) and its :func:`~._stroke_video.underpainting` by *sigma* (None:
+    none), started in a worker thread (their kernels and OpenCV release the GIL) in the
+    caller's context (debug views); None where the stages of a render run in turn (a process
+    given one core: see :func:`~._pipeline.overlapping`).  Litwinowicz's births (a Delaunay
+    triangulation of 19 000 centres at 640 x 272) and deaths took 25 ms a frame and the
+    fields 17, one after the other, with a core to spare."""
     import contextvars
     from concurrent.futures import ThreadPoolExecutor
 
@@ -299,7 +302,7 @@ def _beside(frame, params, sigma):
 
     def both():
         under = None if sigma is None else underpainting(frame, sigma)
-        return stroke_fields(frame, params), under
+        return stroke_fields(frame, params, gradients=gradients), under
 
     return _POOL[0].submit(contextvars.copy_context().run, both)
 
