@@ -222,14 +222,14 @@ def paint_boxes(mask: np.ndarray, grow: int, whole: float = 0.6, budget: float =
     return kept
 
 
-def without_specks(mask: np.ndarray) -> np.ndarray:
-    """*mask* less its specks (a 2 x 2 opening): on the half-size grid, places of 4 x 4
-    pixels and less, no reason to paint a box grown by two brushes around them (the fidelity
-    measures low-pass by 4 px)."""
+def without_specks(mask: np.ndarray, size: int = 2) -> np.ndarray:
+    """*mask* less its specks (a *size* x *size* opening): on the half-size grid, places
+    narrower than *size* pixels (2: of 4 x 4 frame pixels and less), no reason to paint a
+    box grown by two brushes around them (the fidelity measures low-pass by 4 px)."""
     import cv2
 
     return cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN,
-                            np.ones((2, 2), np.uint8)).astype(bool)
+                            np.ones((size, size), np.uint8)).astype(bool)
 
 
 def half_size(s: StrokeSet, thin: bool = False) -> StrokeSet:

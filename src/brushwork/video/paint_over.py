@@ -35,7 +35,7 @@ carried by the flow like S.  Each frame::
     P = carry(P);  S, E_ref, A_ref = warp(S, E_ref, A_ref)      (half size)
     E = error(render_flat(P), I_t);  worse = E - E_ref;  A = coverage(P)
     hole = A < 1/2 where A_ref >= 1/2                             (carrying opened it)
-    fresh = technique(I_t) in boxes around hole | (D_V > T_V and worse > margin)
+    fresh = technique(I_t) in boxes around hole | specks_out(D_V > T_V and worse > margin)
     keep a fresh stroke if some place along it is a hole, or if more than a quarter of the
         places along it (boxes of side 2 max(r, 1), every max(r, 1) px: the region M is the
         stroke's footprint) pass both D_V > T_V and worse > repaint_margin on average,
@@ -43,6 +43,18 @@ carried by the flow like S.  Each frame::
         plus repaint_margin (a long stroke of new content does not reach over paint that
         shows its place right)
     P += kept (on top);  S, E_ref, A_ref renewed under them
+
+The boxes go around places at least 3 half-size pixels wide (``specks_out``, a 3 x 3
+opening; holes are never left out), and around the specks too while all the boxes cover at
+most a quarter of the frame: flow and codec noise scatter specks of change over the whole
+frame, and a box grown by two brushes around each had the boxes cover 0.81 of Big Buck
+Bunny's frame at 640 x 272 on average with ``haeberli`` (the whole frame on 44 of 60 frames),
+0.86 with ``moments``; without the specks, 0.16 and 0.41.  A speck left out stays worse than
+its reference, so it is painted on a quieter frame or once it grows into a place (left out
+always, the remnants of the synthetic occluder of tests/video kept the stale share of
+``haeberli`` at 0.037 against the bar 0.036).  (The carried population of the other methods keeps the 2 x 2
+opening: at 3 x 3 carphone's haeberli under ``hays-essa`` went stale, 0.049 against the bar
+0.041.)
 
 A place whose carried paint shows the frame as well as when it was painted keeps its paint,
 however noisy the flow and the codec (on Big Buck Bunny, 24 frames, the warping error of
@@ -108,6 +120,9 @@ from .temporal import frame_seed, register_temporal
 __all__ = ["PaintOver", "PaintOverParams", "change_map", "carry_strokes", "hidden_strokes",
            "MAX_DIFFERENCE", "UNPAINTED"]
 
+
+
+_SPECK_SHARE = 0.25  # specks of change are painted too while the boxes cover at most this
 
 
 def _sigma(ink: bool) -> float:
@@ -208,8 +223,9 @@ class PaintOver:
 
         return flat_half_raster(strokes, thin_lines=self._ink)
 
-    def _paint_where(self, rgb, where, rng):
-        """The technique's painting of *rgb* in boxes around *where* (half size), grown by
+    def _paint_where(self, rgb, where, rng, specks=None):
+        """The technique's painting of *rgb* in boxes around *where* (half size; and its
+        *specks* too while all the boxes cover at most ``_SPECK_SHARE`` of the frame), grown by
         twice the largest brush so that the strokes there see their surroundings
         (:func:`~._stroke_video.paint_boxes`: merged where their union costs no more than
         both, the whole frame when they cover most of it), all painted in one call
@@ -228,9 +244,16 @@ class PaintOver:
         h, w = rgb.shape[:2]
         radius = float(self.strokes.radius.max()) if len(self.strokes) else 8.0
         grow = int(2 * radius) + 4
-        boxes = [(2 * y0, 2 * x0, min(2 * y1, h), min(2 * x1, w))
-                 for y0, x0, y1, x1 in paint_boxes(where, -(-grow // 2),
-                                                   cost=h * w // 64 if self._ink else BOX_COST)]
+        def boxes_around(mask):
+            return [(2 * y0, 2 * x0, min(2 * y1, h), min(2 * x1, w))
+                    for y0, x0, y1, x1 in paint_boxes(mask, -(-grow // 2),
+                                                      cost=h * w // 64 if self._ink else BOX_COST)]
+
+        boxes = boxes_around(where)
+        if specks is not None and specks.any():
+            more = boxes_around(where | specks)
+            if sum((y1 - y0) * (x1 - x0) for y0, x0, y1, x1 in more) <= _SPECK_SHARE * h * w:
+                boxes = more
         if not boxes:
             return StrokeSet.empty((h, w))
         if self._ink:
@@ -255,7 +278,7 @@ class PaintOver:
         """One frame of a generic painter (see the module): the new strokes kept, the set."""
         from ..fields.colour_difference import error_map, lowpass
         from ..strokes.model import StrokeSet
-        from ._stroke_video import half_size
+        from ._stroke_video import half_size, without_specks
         from .motion import warp
 
         o = self.options
@@ -277,13 +300,15 @@ class PaintOver:
             return self._step_ink(rgb, live, now, half, change, depicted, worse,
                                   (err_then, alpha_then))
         hole = (now.alpha < 0.5) & (alpha_then >= 0.5)  # carrying opened it
-        # candidates, per pixel; each new stroke is judged over its own footprint below
-        where = hole | ((change > tv) & (worse > margin))
+        # candidates, per pixel, less the specks of flow and codec noise (see the module);
+        # each new stroke is judged over its own footprint below
+        stale = (change > tv) & (worse > margin)
+        where = hole | without_specks(stale, 3)
         debug.view("paint-over-change", np.minimum(change, MAX_DIFFERENCE), "scalar")
         new = StrokeSet.empty(rgb.shape[:2])
-        if where.any():
+        if stale.any() or hole.any():
             rng = np.random.default_rng(frame_seed(self.seed, self.index))
-            new = self._paint_where(rgb, where, rng)
+            new = self._paint_where(rgb, where, rng, specks=stale & ~where)
         if len(new):
             small = half_size(new)
             along = stroke_samples(small)  # the places along each stroke, for both tests
