@@ -5,6 +5,7 @@ tests, whose loops over the points run on a grid of cells in numba kernels
 from __future__ import annotations
 
 import numpy as np
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial import cKDTree
@@ -63,3 +64,9 @@ def test_the_grids_tests_are_the_distances_point_by_point(n, m, distance, seed):
         want[i] = not (dd <= distance).any()
     assert np.array_equal(keep, want)
     assert grid.any_close(distance) == bool(n and not want.all())
+
+
+def test_a_grid_refuses_a_distance_wider_than_its_cells():
+    grid = PointGrid(np.random.default_rng(0).random((50, 2)) * 10, 1.0)
+    with pytest.raises(ValueError, match="wider than the grid's cells"):
+        grid.near(np.zeros((1, 2)), 2.0)

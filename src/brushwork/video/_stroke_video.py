@@ -28,10 +28,10 @@ Delaunay triangulation is the project's own (:mod:`._delaunay_kernels`: Lawson's
 each point inserted, compiled), not ``scipy.spatial.Delaunay`` (Qhull: 0.16-0.22 s for 25 600
 anchors at 640 x 360) nor OpenCV's ``Subdiv2D`` (15 ms for 19 000 centres at 640 x 272 and 1.4
 ms per triangle list, asked for once per subdivision pass and layer; this 9.6 ms and 0.1 ms),
-and it runs on every frame.  Deaths and the births' distance tests look
-for close points on a grid of cells (:class:`PointGrid`): a point has a Delaunay neighbour
-closer than d exactly when it has any neighbour closer than d (the nearest-neighbour graph
-is part of the triangulation).
+and it runs on every frame.  Deaths and the births' distance tests look for close points on a
+grid of cells (:class:`PointGrid`): a point has a Delaunay neighbour closer than d exactly
+when it has any neighbour closer than d (the nearest-neighbour graph is part of the
+triangulation).
 """
 
 from __future__ import annotations
@@ -47,11 +47,12 @@ from ..params import Params, param
 from ..strokes.model import StrokeSet
 from .temporal import frame_seed
 
-__all__ = ["StrokeMotionParams", "StrokeVideo", "anchors", "carry_strokes",
-           "sample_colors", "recolor", "path_errors", "half_size", "paint_boxes", "path_lengths", "share_on", "thin_out", "fill_in", "PointGrid", "big_triangles", "Triangulation",
-           "underpainting",
+__all__ = ["StrokeMotionParams", "StrokeVideo", "anchors", "carry_strokes", "sample_colors",
+           "recolor", "path_errors", "half_size", "paint_boxes", "path_lengths", "share_on",
+           "thin_out", "fill_in", "PointGrid", "big_triangles", "Triangulation", "underpainting",
            "fresh_keys", "rng_state", "rng_from_state", "pack_strokes", "unpack_strokes",
-           "median_spacing", "take_columns", "flat_half_raster", "join_columns", "without_specks", "BOX_COST"]
+           "median_spacing", "take_columns", "flat_half_raster", "join_columns",
+           "without_specks", "boxes_with_specks", "BOX_COST"]
 
 _FIELDS = ("points", "offsets", "radius", "color", "opacity", "order", "id", "curve")
 BOX_COST = 1024  # px: what painting one more box costs beyond its area (the painter's setup)
@@ -222,6 +223,22 @@ def paint_boxes(mask: np.ndarray, grow: int, whole: float = 0.6, budget: float =
     return kept
 
 
+def boxes_with_specks(where: np.ndarray, specks, grow: int, share: float = 0.25,
+                      **options) -> list[tuple[int, int, int, int]]:
+    """:func:`paint_boxes` around *where*, and around its *specks* too (a mask, or None)
+    while all those boxes cover at most *share* of the frame: a speck of change is worth a
+    fresh painting on a quiet frame, not on one whose noise has them all over (a box grown by
+    two brushes around each).  *options* go to :func:`paint_boxes`."""
+    boxes = paint_boxes(where, grow, **options)
+    if specks is None or not specks.any():
+        return boxes
+    more = paint_boxes(where | specks, grow, **options)
+    h, w = where.shape
+    if sum((y1 - y0) * (x1 - x0) for y0, x0, y1, x1 in more) <= share * h * w:
+        return more
+    return boxes
+
+
 def without_specks(mask: np.ndarray, size: int = 2) -> np.ndarray:
     """*mask* less its specks (a *size* x *size* opening): on the half-size grid, places
     narrower than *size* pixels (2: of 4 x 4 frame pixels and less), no reason to paint a
@@ -357,7 +374,10 @@ class PointGrid:
         K.grid_cells(self.xy, self.x0, self.y0, cell, self.gw, self.gh, self.starts,
                      self.members)
 
-    def _geometry(self):
+    def _geometry(self, distance: float):
+        if distance > self.cell:  # (its 3 x 3 cells would not hold every neighbour)
+            raise ValueError(f"distance {distance} is wider than the grid's cells "
+                             f"({self.cell})")
         return self.x0, self.y0, self.cell, self.gw, self.gh, self.starts, self.members
 
     def thin(self, order, distance: float, keep, earlier: bool = False) -> int:
@@ -367,7 +387,8 @@ class PointGrid:
         from . import _stroke_video_kernels as K
 
         return int(K.thin_on_grid(self.xy, np.ascontiguousarray(order, np.int64),
-                                  *self._geometry(), float(distance) ** 2, bool(earlier), keep))
+                                  *self._geometry(distance), float(distance) ** 2,
+                                  bool(earlier), keep))
 
     def any_close(self, distance: float) -> bool:
         """Whether two of the points lie within *distance* of each other."""
@@ -381,7 +402,7 @@ class PointGrid:
         q = np.ascontiguousarray(np.asarray(q, np.float64).reshape(-1, 2))
         out = np.zeros(len(q), bool)
         if len(q) and len(self.xy):
-            K.near_on_grid(q, self.xy, *self._geometry(), float(distance) ** 2, out)
+            K.near_on_grid(q, self.xy, *self._geometry(distance), float(distance) ** 2, out)
         return out
 
 

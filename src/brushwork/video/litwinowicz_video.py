@@ -114,7 +114,7 @@ class GrownPopulation:
 
     def allowed(self, layer: int, fields, xy, living: bool = False) -> np.ndarray:
         """Where a stroke of *layer* may be born (or, *living*, go on living): everywhere.
-        *fields* holds the frame's edge magnitude at least (see :attr:`allowed_reads_magnitude`)."""
+        *fields* holds the frame's edge magnitude at least (:attr:`allowed_reads_magnitude`)."""
         return np.ones(len(xy), bool)
 
     def geometry(self, fields, cols, fresh) -> tuple[np.ndarray, np.ndarray]:
@@ -289,7 +289,9 @@ def _beside(frame, params, sigma, gradients=None):
     caller's context (debug views); None where the stages of a render run in turn (a process
     given one core: see :func:`~._pipeline.overlapping`).  Litwinowicz's births (a Delaunay
     triangulation of 19 000 centres at 640 x 272) and deaths took 25 ms a frame and the
-    fields 17, one after the other, with a core to spare."""
+    fields 17, one after the other, with a core to spare.  The caller runs no parallel
+    kernel until it has the result (numba's workqueue layer takes one caller at a time):
+    the births and deaths are serial kernels and NumPy."""
     import contextvars
     from concurrent.futures import ThreadPoolExecutor
 

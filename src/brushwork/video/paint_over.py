@@ -52,9 +52,9 @@ Bunny's frame at 640 x 272 on average with ``haeberli`` (the whole frame on 44 o
 0.86 with ``moments``; without the specks, 0.16 and 0.41.  A speck left out stays worse than
 its reference, so it is painted on a quieter frame or once it grows into a place (left out
 always, the remnants of the synthetic occluder of tests/video kept the stale share of
-``haeberli`` at 0.037 against the bar 0.036).  (The carried population of the other methods keeps the 2 x 2
-opening: at 3 x 3 carphone's haeberli under ``hays-essa`` went stale, 0.049 against the bar
-0.041.)
+``haeberli`` at 0.037 against the bar 0.036).  The carried population of the other methods
+keeps the 2 x 2 opening: at 3 x 3, carphone's haeberli under ``hays-essa`` went stale (0.049
+against the bar 0.041).
 
 A place whose carried paint shows the frame as well as when it was painted keeps its paint,
 however noisy the flow and the codec (on Big Buck Bunny, 24 frames, the warping error of
@@ -120,9 +120,6 @@ from .temporal import frame_seed, register_temporal
 __all__ = ["PaintOver", "PaintOverParams", "change_map", "carry_strokes", "hidden_strokes",
            "MAX_DIFFERENCE", "UNPAINTED"]
 
-
-
-_SPECK_SHARE = 0.25  # specks of change are painted too while the boxes cover at most this
 
 
 def _sigma(ink: bool) -> float:
@@ -225,7 +222,8 @@ class PaintOver:
 
     def _paint_where(self, rgb, where, rng, specks=None):
         """The technique's painting of *rgb* in boxes around *where* (half size; and its
-        *specks* too while all the boxes cover at most ``_SPECK_SHARE`` of the frame), grown by
+        *specks* too while all the boxes cover at most a quarter of the frame:
+        :func:`~._stroke_video.boxes_with_specks`), grown by
         twice the largest brush so that the strokes there see their surroundings
         (:func:`~._stroke_video.paint_boxes`: merged where their union costs no more than
         both, the whole frame when they cover most of it), all painted in one call
@@ -239,21 +237,14 @@ class PaintOver:
         with it, 0.166, 0.152, 0.157 without; bar 0.18)."""
         from ..strokes.model import StrokeSet
         from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
-        from ._stroke_video import BOX_COST, paint_boxes
+        from ._stroke_video import BOX_COST, boxes_with_specks
 
         h, w = rgb.shape[:2]
         radius = float(self.strokes.radius.max()) if len(self.strokes) else 8.0
         grow = int(2 * radius) + 4
-        def boxes_around(mask):
-            return [(2 * y0, 2 * x0, min(2 * y1, h), min(2 * x1, w))
-                    for y0, x0, y1, x1 in paint_boxes(mask, -(-grow // 2),
-                                                      cost=h * w // 64 if self._ink else BOX_COST)]
-
-        boxes = boxes_around(where)
-        if specks is not None and specks.any():
-            more = boxes_around(where | specks)
-            if sum((y1 - y0) * (x1 - x0) for y0, x0, y1, x1 in more) <= _SPECK_SHARE * h * w:
-                boxes = more
+        boxes = [(2 * y0, 2 * x0, min(2 * y1, h), min(2 * x1, w)) for y0, x0, y1, x1 in
+                 boxes_with_specks(where, specks, -(-grow // 2),
+                                   cost=h * w // 64 if self._ink else BOX_COST)]
         if not boxes:
             return StrokeSet.empty((h, w))
         if self._ink:
