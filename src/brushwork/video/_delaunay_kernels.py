@@ -45,28 +45,23 @@ def _in_circle(ax, ay, bx, by, cx, cy, px, py):
 
 
 @kernel
-def _circumradius2(ax, ay, bx, by, cx, cy):
+def _circumcentre_offset(ax, ay, bx, by, cx, cy):
+    """The circumcentre of ``(a, b, c)`` less ``a`` (infinite for collinear points)."""
     dx, dy = bx - ax, by - ay
     ex, ey = cx - ax, cy - ay
     bl = dx * dx + dy * dy
     cl = ex * ex + ey * ey
     d = dx * ey - dy * ex
     if d == 0.0:
-        return np.inf
+        return np.inf, np.inf
     d = 0.5 / d
-    x = (ey * bl - dy * cl) * d
-    y = (dx * cl - ex * bl) * d
-    return x * x + y * y
+    return (ey * bl - dy * cl) * d, (dx * cl - ex * bl) * d
 
 
 @kernel
-def _circumcentre(ax, ay, bx, by, cx, cy):
-    dx, dy = bx - ax, by - ay
-    ex, ey = cx - ax, cy - ay
-    bl = dx * dx + dy * dy
-    cl = ex * ex + ey * ey
-    d = 0.5 / (dx * ey - dy * ex)
-    return ax + (ey * bl - dy * cl) * d, ay + (dx * cl - ex * bl) * d
+def _circumradius2(ax, ay, bx, by, cx, cy):
+    x, y = _circumcentre_offset(ax, ay, bx, by, cx, cy)
+    return x * x + y * y
 
 
 @kernel
@@ -188,7 +183,8 @@ def triangulate(xy, tri, halfedges):
     if _orient(x0, y0, x1, y1, x2, y2):
         i1, i2 = i2, i1
         x1, y1, x2, y2 = x2, y2, x1, y1
-    ccx, ccy = _circumcentre(x0, y0, x1, y1, x2, y2)
+    ox, oy = _circumcentre_offset(x0, y0, x1, y1, x2, y2)
+    ccx, ccy = x0 + ox, y0 + oy
     dist = np.empty(n)
     for i in range(n):
         dist[i] = (xy[i, 0] - ccx) ** 2 + (xy[i, 1] - ccy) ** 2

@@ -13,9 +13,9 @@ import numpy as np
 from ..errors import InputError
 from ..strokes.model import StrokeSet
 from ._rotoscope_kernels import map_points, mvc_weights
-from ._stroke_video import (anchored_near, anchors, fresh_keys, half_size, median_spacing,
-                            path_errors, path_lengths, sample_colors, share_on, thin_out,
-                            underpainting)
+from ._stroke_video import (PointGrid, anchored_near, anchors, fresh_keys, half_size,
+                            median_spacing, path_errors, path_lengths, sample_colors, share_on,
+                            thin_out, underpainting)
 from .boundary_tracks import BoundaryTracks
 
 __all__ = ["StrokeLives"]
@@ -241,8 +241,6 @@ class StrokeLives:
                living_group) -> None:
         """Strokes of the *fresh* painting whose paint reaches *need* and that have no living
         stroke of their layer near."""
-        from scipy.spatial import cKDTree
-
         if not len(fresh):
             return
         fxy = anchors(fresh)
@@ -258,8 +256,8 @@ class StrokeLives:
                                        float(fresh.order[sel].max()))
             mine = living_group == g
             if mine.any():
-                near = cKDTree(lxy[mine]).query(fxy[sel], k=1)[0]
-                cand[sel[near < self.o.min_distance * self.spacing[g]]] = False
+                d = self.o.min_distance * self.spacing[g]
+                cand[sel[PointGrid(lxy[mine], d).near(fxy[sel], d)]] = False
             sel = sel[cand[sel]]
             order[sel] = fresh_keys(rng, len(sel), *self.order_range[g])
         idx = np.flatnonzero(cand)

@@ -38,6 +38,31 @@ def grid_cells(xy, x0, y0, cell, gw, gh, starts, members):
 
 
 @kernel
+def _close_on_grid(xy, px, py, skip, x0, y0, cell, gw, gh, starts, members, r2, keep, earlier,
+                   strict):
+    """Whether a point of *xy* lies within ``sqrt(r2)`` of ``(px, py)`` (closer than, with
+    *strict*), looking in the 3 x 3 cells around it: not *skip*, not one whose ``keep`` is
+    False and, with *earlier*, of an index below *skip*."""
+    cx = min(max(int(np.floor((px - x0) / cell)), 0), gw - 1)
+    cy = min(max(int(np.floor((py - y0) / cell)), 0), gh - 1)
+    last = skip if earlier else xy.shape[0]
+    for gy in range(max(cy - 1, 0), min(cy + 2, gh)):
+        for gx in range(max(cx - 1, 0), min(cx + 2, gw)):
+            c = gy * gw + gx
+            for m in range(starts[c], starts[c + 1]):
+                j = members[m]
+                if j > last:  # (members ascend within a cell: the rest are later still)
+                    break
+                if j == skip or not keep[j]:
+                    continue
+                dx, dy = xy[j, 0] - px, xy[j, 1] - py
+                d2 = dx * dx + dy * dy
+                if d2 < r2 if strict else d2 <= r2:
+                    return True
+    return False
+
+
+@kernel
 def thin_on_grid(xy, order, x0, y0, cell, gw, gh, starts, members, r2, earlier, keep):
     """Deaths by density on a :func:`grid_cells` grid (cells at least the distance wide, so
     a point's neighbours lie in its 3 x 3 cells): point ``order[k]`` dies (``keep`` False)
@@ -47,28 +72,8 @@ def thin_on_grid(xy, order, x0, y0, cell, gw, gh, starts, members, r2, earlier, 
     died = 0
     for k in range(order.shape[0]):
         i = order[k]
-        if not keep[i]:
-            continue
-        px, py = xy[i, 0], xy[i, 1]
-        cx = min(max(int(np.floor((px - x0) / cell)), 0), gw - 1)
-        cy = min(max(int(np.floor((py - y0) / cell)), 0), gh - 1)
-        close = False
-        for gy in range(max(cy - 1, 0), min(cy + 2, gh)):
-            for gx in range(max(cx - 1, 0), min(cx + 2, gw)):
-                c = gy * gw + gx
-                for m in range(starts[c], starts[c + 1]):
-                    j = members[m]
-                    if j == i or not keep[j] or (earlier and j > i):
-                        continue
-                    dx, dy = xy[j, 0] - px, xy[j, 1] - py
-                    if dx * dx + dy * dy <= r2:
-                        close = True
-                        break
-                if close:
-                    break
-            if close:
-                break
-        if close:
+        if keep[i] and _close_on_grid(xy, xy[i, 0], xy[i, 1], i, x0, y0, cell, gw, gh, starts,
+                                      members, r2, keep, earlier, False):
             keep[i] = False
             died += 1
     return died
@@ -78,22 +83,7 @@ def thin_on_grid(xy, order, x0, y0, cell, gw, gh, starts, members, r2, earlier, 
 def near_on_grid(q, xy, x0, y0, cell, gw, gh, starts, members, r2, out):
     """``out[k]``: whether a point of *xy* (bucketed by :func:`grid_cells`, cells at least
     the distance wide) lies closer than ``sqrt(r2)`` to ``q[k]``."""
+    every = np.ones(xy.shape[0], np.bool_)
     for k in range(q.shape[0]):
-        px, py = q[k, 0], q[k, 1]
-        cx = min(max(int(np.floor((px - x0) / cell)), 0), gw - 1)
-        cy = min(max(int(np.floor((py - y0) / cell)), 0), gh - 1)
-        hit = False
-        for gy in range(max(cy - 1, 0), min(cy + 2, gh)):
-            for gx in range(max(cx - 1, 0), min(cx + 2, gw)):
-                c = gy * gw + gx
-                for m in range(starts[c], starts[c + 1]):
-                    j = members[m]
-                    dx, dy = xy[j, 0] - px, xy[j, 1] - py
-                    if dx * dx + dy * dy < r2:
-                        hit = True
-                        break
-                if hit:
-                    break
-            if hit:
-                break
-        out[k] = hit
+        out[k] = _close_on_grid(xy, q[k, 0], q[k, 1], -1, x0, y0, cell, gw, gh, starts,
+                                members, r2, every, False, True)
