@@ -1,5 +1,6 @@
 """The driver's two helper threads: frames and motion ahead of the stylizer; encoding behind
-it.  And the driver's motion at a reduced scale.
+it; a worker for the stylizer's own work beside it (:func:`beside`).  And the driver's motion
+at a reduced scale.
 
 Decoding (PyAV), optical flow (OpenCV) and encoding (x264) release the GIL, so they overlap
 with the stylizer on the main thread.  Everything stays in order and deterministic: the
@@ -25,7 +26,7 @@ from concurrent.futures import ThreadPoolExecutor
 
 import numpy as np
 
-__all__ = ["Prefetch", "BackgroundWriter", "CoarseMotion", "overlapping"]
+__all__ = ["Prefetch", "BackgroundWriter", "CoarseMotion", "overlapping", "beside"]
 
 _END = object()
 
@@ -34,6 +35,27 @@ def overlapping() -> bool:
     """Whether decoding, motion and encoding run in threads of their own beside the stylizer
     (not in a process given one thread: ``NUMBA_NUM_THREADS=1``)."""
     return os.environ.get("NUMBA_NUM_THREADS", "").strip() != "1"
+
+
+_BESIDE: list = []  # the worker thread of :func:`beside`, made on first use
+_BESIDE_LOCK = threading.Lock()
+
+
+def beside(fn, *args):
+    """``fn(*args)`` started on a worker thread beside the stylizer, in the caller's context
+    (debug views): a future, or None where the stages of a render run in turn (a process
+    given one core, :func:`overlapping`; the caller then does the work itself).  For work
+    that releases the GIL (compiled kernels, OpenCV) and that the caller needs later in the
+    same frame.  The caller runs no parallel kernel until it has the result when *fn* may
+    run one (numba's workqueue layer takes one caller at a time)."""
+    import contextvars
+
+    if not overlapping():
+        return None
+    with _BESIDE_LOCK:
+        if not _BESIDE:
+            _BESIDE.append(ThreadPoolExecutor(1, thread_name_prefix="brushwork-beside"))
+    return _BESIDE[0].submit(contextvars.copy_context().run, fn, *args)
 
 
 class _Failed:

@@ -279,34 +279,20 @@ class GrownPopulation:
         self.shape = tuple(int(v) for v in d["shape"])
 
 
-_POOL: list = []  # one worker thread, made on first use
-
-
 def _beside(frame, params, sigma, gradients=None):
     """The frame's :func:`~brushwork.strokes.litwinowicz.stroke_fields` (from its
     *gradients*, if made) and its :func:`~._stroke_video.underpainting` by *sigma* (None:
-    none), started in a worker thread (their kernels and OpenCV release the GIL) in the
-    caller's context (debug views); None where the stages of a render run in turn (a process
-    given one core: see :func:`~._pipeline.overlapping`).  Litwinowicz's births (a Delaunay
-    triangulation of 19 000 centres at 640 x 272) and deaths took 25 ms a frame and the
-    fields 17, one after the other, with a core to spare.  The caller runs no parallel
-    kernel until it has the result (numba's workqueue layer takes one caller at a time):
-    the births and deaths are serial kernels and NumPy."""
-    import contextvars
-    from concurrent.futures import ThreadPoolExecutor
-
-    from ._pipeline import overlapping
-
-    if not overlapping():
-        return None
-    if not _POOL:
-        _POOL.append(ThreadPoolExecutor(1, thread_name_prefix="brushwork-fields"))
+    none), started beside (:func:`~._pipeline.beside`: None where the stages run in turn).
+    Litwinowicz's births (a Delaunay triangulation of 19 000 centres at 640 x 272) and
+    deaths took 25 ms a frame and the fields 17, one after the other, with a core to spare.
+    The births and deaths are serial kernels and NumPy: no parallel kernel meanwhile."""
+    from ._pipeline import beside
 
     def both():
         under = None if sigma is None else underpainting(frame, sigma)
         return stroke_fields(frame, params, gradients=gradients), under
 
-    return _POOL[0].submit(contextvars.copy_context().run, both)
+    return beside(both)
 
 
 @register_temporal("litwinowicz", params=LitwinowiczVideoParams, kinds=("strokes",), rank=20,
