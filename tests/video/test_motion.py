@@ -181,3 +181,19 @@ def test_points_move_with_the_flow_and_leave_the_frame_invisible():
     ramp[..., 0] = np.arange(10, dtype=np.float32)  # forward x flow = x: bilinear in between
     moved, _ = Motion.from_flows(ramp, -ramp).move_points([[2.5, 3.0]])
     assert np.allclose(moved, [[5.0, 3.0]])
+
+
+@pytest.mark.parametrize("size", [(5, 7), (9, 10), (12, 30)])
+def test_tiny_frames_get_a_flow_of_their_size(fur, size):
+    """OpenCV's DIS refuses images under 12 px a side: tiny frames are estimated enlarged,
+    and the flow comes back at their size, in their pixels."""
+    h, w = size
+    a = np.ascontiguousarray(fur[100:100 + h, 200:200 + w])
+    b = np.ascontiguousarray(fur[100:100 + h, 199:199 + w])  # content one pixel right
+    for scale in (1.0, 0.5):
+        m = estimate_motion(a, b, scale=scale)
+        assert m.shape == (h, w) and np.isfinite(m.forward).all()
+        still = estimate_motion(a, a, scale=scale)
+        assert np.abs(still.forward).max() < 0.05
+    if w >= 10:
+        assert abs(float(np.median(m.forward[..., 0])) - 1.0) < 0.5

@@ -299,3 +299,19 @@ def test_fields_made_beside_the_births_paint_the_same_frames(monkeypatch, method
     monkeypatch.setattr(_pipeline, "overlapping", lambda: False)
     in_turn = run(make(method), frames, motions)
     assert all(np.array_equal(a, b) for a, b in zip(beside, in_turn))
+
+
+def test_a_tiny_video_renders_under_a_carried_method(tmp_path):
+    """16 x 16 frames: the driver's flow at half size would be 8 x 8, under what OpenCV's
+    DIS takes (the render stopped with an internal error)."""
+    src = tmp_path / "tiny.mp4"
+    with VideoWriter(src, fps=24) as w:
+        for t in range(5):
+            w.write(textured(16, 16, shift=t))
+    out = tmp_path / "out.mp4"
+    res = render_video("litwinowicz", src, out, temporal="hays-essa", seed=1)
+    assert res.frames == 5
+    import av
+
+    with av.open(str(out)) as c:
+        assert (c.streams.video[0].width, c.streams.video[0].height) == (16, 16)

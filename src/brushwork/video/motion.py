@@ -259,6 +259,9 @@ def _gray8(frame: np.ndarray) -> np.ndarray:
     return cv2.convertScaleAbs(g)
 
 
+_MIN_FLOW_SIDE = 16  # px: the smallest side the flow is estimated at
+
+
 def _flow(a: np.ndarray, b: np.ndarray, method: str) -> np.ndarray:
     import cv2
 
@@ -303,13 +306,17 @@ def estimate_motion(prev, curr, *, method: str = "dis", scale: float = 1.0) -> M
         raise InputError(f"prev is {a.shape}, curr is {b.shape}; frames must have one shape")
     h, w = a.shape[:2]
     ga, gb = _gray8(a), _gray8(b)
-    small = (max(1, round(w * scale)), max(1, round(h * scale)))
-    if scale < 1:
-        ga, gb = (cv2.resize(g, small, interpolation=cv2.INTER_AREA) for g in (ga, gb))
+    # (DIS refuses images under 12 px a side: tiny frames are estimated enlarged)
+    small = (max(_MIN_FLOW_SIDE, round(w * scale)), max(_MIN_FLOW_SIDE, round(h * scale)))
+    resized = small != (w, h)
+    if resized:
+        shrink = small[0] <= w and small[1] <= h
+        ga, gb = (cv2.resize(g, small, interpolation=cv2.INTER_AREA if shrink else
+                             cv2.INTER_LINEAR) for g in (ga, gb))
     flows = []
     for x, y in ((ga, gb), (gb, ga)):
         f = _flow(x, y, method)
-        if scale < 1:
+        if resized:
             f = cv2.resize(f, (w, h), interpolation=cv2.INTER_LINEAR)
             f[..., 0] *= w / small[0]
             f[..., 1] *= h / small[1]
