@@ -197,3 +197,15 @@ def test_tiny_frames_get_a_flow_of_their_size(fur, size):
         assert np.abs(still.forward).max() < 0.05
     if w >= 10:
         assert abs(float(np.median(m.forward[..., 0])) - 1.0) < 0.5
+
+
+@pytest.mark.parametrize("method", ["dis", "dis-fast"])
+def test_a_flow_does_not_depend_on_the_sizes_estimated_before(fur, method):
+    """OpenCV's DIS lowers its finest scale for good on an image too small for it; the
+    project's flow object is kept per thread, so the scale is set again on every call."""
+    a = np.ascontiguousarray(fur[100:154, 100:196])
+    b = np.ascontiguousarray(fur[100:154, 101:197])
+    first = estimate_motion(a, b, method=method).forward.copy()
+    estimate_motion(a[:16, :16], b[:16, :16], method=method)
+    estimate_motion(a[:27, :48], b[:27, :48], method=method)
+    assert np.array_equal(estimate_motion(a, b, method=method).forward, first)

@@ -266,12 +266,18 @@ def _flow(a: np.ndarray, b: np.ndarray, method: str) -> np.ndarray:
     import cv2
 
     if method in ("dis", "dis-fast"):
-        dis = getattr(_local, method, None)
-        if dis is None:
+        made = getattr(_local, method, None)
+        if made is None:
             preset = cv2.DISOPTICAL_FLOW_PRESET_MEDIUM if method == "dis" else \
                 cv2.DISOPTICAL_FLOW_PRESET_FAST
             dis = cv2.DISOpticalFlow_create(preset)
-            setattr(_local, method, dis)
+            made = (dis, dis.getFinestScale())
+            setattr(_local, method, made)
+        dis, finest = made
+        # an image too small for the preset's finest scale lowers it for good (OpenCV keeps
+        # it on the object): set again every time, or a flow would depend on the sizes the
+        # thread saw before (the fast preset's scale 2 fell to 0 after a 48 x 27 image)
+        dis.setFinestScale(finest)
         return dis.calc(a, b, None)
     return cv2.calcOpticalFlowFarneback(a, b, None, pyr_scale=0.5, levels=4, winsize=15,
                                         iterations=3, poly_n=5, poly_sigma=1.2, flags=0)
