@@ -81,9 +81,9 @@ from ..image import check_image, to_rgb
 from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
 from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
-from ._stroke_video import (PointGrid, StrokeMotionParams, age_and_fade, anchored_near,
-                            anchors, carry_strokes, fade_factor, flat_half_raster, fresh_keys,
-                            half_size, join_columns, median_spacing, pack_strokes, paint_boxes,
+from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
+                            carry_strokes, fade_factor, flat_half_raster, fresh_keys, half_size,
+                            join_columns, median_spacing, near_points, pack_strokes, paint_boxes,
                             path_errors, path_lengths, sample_colors, share_on, take_columns,
                             thin_out, underpainting, unpack_strokes, without_specks)
 
@@ -418,7 +418,7 @@ class CarriedPopulation:
             mine = alive & (self.cols["group"] == g)
             if mine.any():
                 d = self.options.min_distance * self.layers["spacing"][row]
-                cand[sel[PointGrid(xy[mine], d).near(fxy[sel], d)]] = False
+                cand[sel[near_points(xy[mine], fxy[sel], d)]] = False
             sel = sel[cand[sel]]
             order[sel] = fresh_keys(rng, len(sel), self.layers["lo"][row],
                                     self.layers["hi"][row])

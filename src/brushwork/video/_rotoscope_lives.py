@@ -13,8 +13,8 @@ import numpy as np
 from ..errors import InputError
 from ..strokes.model import StrokeSet
 from ._rotoscope_kernels import map_points, mvc_weights
-from ._stroke_video import (PointGrid, anchored_near, anchors, fresh_keys, half_size,
-                            median_spacing, path_errors, path_lengths, sample_colors, share_on,
+from ._stroke_video import (anchored_near, anchors, fresh_keys, half_size, median_spacing,
+                            near_points, path_errors, path_lengths, sample_colors, share_on,
                             thin_out, underpainting)
 from .boundary_tracks import BoundaryTracks
 
@@ -257,7 +257,7 @@ class StrokeLives:
             mine = living_group == g
             if mine.any():
                 d = self.o.min_distance * self.spacing[g]
-                cand[sel[PointGrid(lxy[mine], d).near(fxy[sel], d)]] = False
+                cand[sel[near_points(lxy[mine], fxy[sel], d)]] = False
             sel = sel[cand[sel]]
             order[sel] = fresh_keys(rng, len(sel), *self.order_range[g])
         idx = np.flatnonzero(cand)

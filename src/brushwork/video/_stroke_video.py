@@ -49,7 +49,8 @@ from .temporal import frame_seed
 
 __all__ = ["StrokeMotionParams", "StrokeVideo", "anchors", "carry_strokes", "sample_colors",
            "recolor", "path_errors", "half_size", "paint_boxes", "path_lengths", "share_on",
-           "thin_out", "fill_in", "PointGrid", "big_triangles", "Triangulation", "underpainting",
+           "thin_out", "fill_in", "PointGrid", "near_points", "big_triangles", "Triangulation",
+           "underpainting",
            "fresh_keys", "rng_state", "rng_from_state", "pack_strokes", "unpack_strokes",
            "median_spacing", "take_columns", "flat_half_raster", "join_columns",
            "without_specks", "boxes_with_specks", "BOX_COST"]
@@ -406,6 +407,12 @@ class PointGrid:
         return out
 
 
+def near_points(points, queries, distance: float) -> np.ndarray:
+    """Bool ``(m,)``: whether some of *points* lies closer than *distance* to each of
+    *queries* (a :class:`PointGrid` made for the one question)."""
+    return PointGrid(points, distance).near(queries, distance)
+
+
 def _serpentine(xy: np.ndarray, band: float = 12.0) -> np.ndarray:
     """An order of the points row band by row band, alternating direction: an insertion walks
     from the last point inserted, so a coherent order inserts 3-4x faster than a random one."""
@@ -483,7 +490,7 @@ def fill_in(xy: np.ndarray, shape: tuple[int, int], max_area: float, distance: f
         if len(c):
             c = c[~grid.near(c, distance)]
         if len(c) and born:  # (few) points born in earlier passes
-            c = c[~PointGrid(np.concatenate(born), distance).near(c, distance)]
+            c = c[~near_points(np.concatenate(born), c, distance)]
         if not len(c):
             break
         c = c[rng.permutation(len(c))]

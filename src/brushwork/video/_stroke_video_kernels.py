@@ -16,6 +16,12 @@ from ..jit import kernel
 
 
 @kernel
+def _cell(v, v0, cell, n):
+    """The cell (of *n* along the axis) of coordinate *v*, the nearest border cell outside."""
+    return min(max(int(np.floor((v - v0) / cell)), 0), n - 1)
+
+
+@kernel
 def grid_cells(xy, x0, y0, cell, gw, gh, starts, members):
     """Bucket the points *xy* ``(n, 2)`` into the ``gh x gw`` cells of side *cell* from
     ``(x0, y0)`` (points outside go to the nearest border cell): the points of cell ``c``
@@ -25,9 +31,7 @@ def grid_cells(xy, x0, y0, cell, gw, gh, starts, members):
     for c in range(starts.shape[0]):
         starts[c] = 0
     for i in range(n):
-        cx = min(max(int(np.floor((xy[i, 0] - x0) / cell)), 0), gw - 1)
-        cy = min(max(int(np.floor((xy[i, 1] - y0) / cell)), 0), gh - 1)
-        cid[i] = cy * gw + cx
+        cid[i] = _cell(xy[i, 1], y0, cell, gh) * gw + _cell(xy[i, 0], x0, cell, gw)
         starts[cid[i] + 1] += 1
     for c in range(1, starts.shape[0]):
         starts[c] += starts[c - 1]
@@ -43,8 +47,7 @@ def _close_on_grid(xy, px, py, skip, x0, y0, cell, gw, gh, starts, members, r2, 
     """Whether a point of *xy* lies within ``sqrt(r2)`` of ``(px, py)`` (closer than, with
     *strict*), looking in the 3 x 3 cells around it: not *skip*, not one whose ``keep`` is
     False and, with *earlier*, of an index below *skip*."""
-    cx = min(max(int(np.floor((px - x0) / cell)), 0), gw - 1)
-    cy = min(max(int(np.floor((py - y0) / cell)), 0), gh - 1)
+    cx, cy = _cell(px, x0, cell, gw), _cell(py, y0, cell, gh)
     last = skip if earlier else xy.shape[0]
     for gy in range(max(cy - 1, 0), min(cy + 2, gh)):
         for gx in range(max(cx - 1, 0), min(cx + 2, gw)):
