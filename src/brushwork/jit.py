@@ -25,6 +25,7 @@ run explains why it is slow.
 
 from __future__ import annotations
 
+import contextlib
 import ctypes
 import functools
 import logging
@@ -34,7 +35,7 @@ import threading
 import types
 
 __all__ = ["kernel", "parallel_kernel", "sized", "PARALLEL_ITEMS", "compile_parallel_of_twins",
-           "prange", "compile_seconds", "numba_loaded"]
+           "serial_kernels", "for_thread", "prange", "compile_seconds", "numba_loaded"]
 
 logger = logging.getLogger("brushwork")
 os.environ.setdefault("NUMBA_THREADING_LAYER", "workqueue")  # before anyone starts numba's pool
@@ -384,6 +385,29 @@ def compile_parallel_of_twins() -> None:
             k.compile(sig)
 
 
+_THREAD = threading.local()  # .serial: parallel kernels run their twins on this thread
+
+
+@contextlib.contextmanager
+def serial_kernels():
+    """Within, the parallel kernels called through :func:`for_thread` or :func:`sized` run
+    their serial twins on the calling thread: for work on a thread beside one that runs
+    parallel kernels (numba's workqueue pool takes one caller at a time; a second one at
+    once aborts the process), such as a frame's render beside the next frame's stroke
+    bookkeeping (:func:`brushwork.video._pipeline.render_beside`)."""
+    old = getattr(_THREAD, "serial", False)
+    _THREAD.serial = True
+    try:
+        yield
+    finally:
+        _THREAD.serial = old
+
+
+def for_thread(k):
+    """The parallel kernel *k*, or its serial twin inside :func:`serial_kernels`."""
+    return _serial_twin(k) if getattr(_THREAD, "serial", False) else k
+
+
 def sized(k, items: int):
     """The parallel kernel *k* for a call with *items* items of work (pixels, points...): *k*
     itself from :data:`PARALLEL_ITEMS` on, its serial twin below (a parallel launch costs more
@@ -391,8 +415,11 @@ def sized(k, items: int):
     size of a call never changes a picture: no reduction across ``prange`` iterations, and
     checked, since under the fast-math flags LLVM may vectorize the two compiles differently
     (the twins of Hertzmann's stroke growth and of the render's segment table were a
-    rounding off).  tests/test_jit.py checks every kernel called through here."""
-    return k if items >= PARALLEL_ITEMS else _serial_twin(k)
+    rounding off).  tests/test_jit.py checks every kernel called through here.  Inside
+    :func:`serial_kernels`, always the twin."""
+    if items >= PARALLEL_ITEMS and not getattr(_THREAD, "serial", False):
+        return k
+    return _serial_twin(k)
 
 
 class _CompileAnnouncer:

@@ -37,6 +37,7 @@ import numpy as np
 from .. import debug
 from ..errors import InputError, ParameterError
 from ..image import check_image
+from ..jit import for_thread
 from ..params import Params, param
 from .curves import polylines
 from .model import StrokeSet
@@ -177,10 +178,11 @@ def _paint(strokes, p: RenderParams, canvas, seed, window, with_alpha: bool, wit
     sflt[:, 0], sflt[:, 1], sflt[:, 2:5] = strokes.radius, strokes.opacity, strokes.color
     sflt[:, 5], sflt[:, 6], sflt[:, 7] = toff, prof, arc[voff[1:] - 1]
     f = np.float32
-    _render_kernels.rasterize(planes, table, sint, sflt, ptr, items, perm.astype(np.int64), band_rows,
-                              texture, f(SUB_BINS / p.bristle_width), f(_THICKNESS), arc,
-                              f(_HEAD), f(p.bristle_fray), f(np.abs(texture[..., 1] - 1).max()),
-                              bool(p.brush_texture), bool(with_height), bool(with_alpha))
+    raster = for_thread(_render_kernels.rasterize)  # serial beside another thread's kernels
+    raster(planes, table, sint, sflt, ptr, items, perm.astype(np.int64), band_rows, texture,
+           f(SUB_BINS / p.bristle_width), f(_THICKNESS), arc, f(_HEAD), f(p.bristle_fray),
+           f(np.abs(texture[..., 1] - 1).max()), bool(p.brush_texture), bool(with_height),
+           bool(with_alpha))
     return planes
 
 

@@ -59,6 +59,7 @@ import numpy as np
 
 from ..errors import InputError, ParameterError
 from ..image import check_image
+from ..jit import for_thread
 
 __all__ = ["N_PROFILES", "N_BINS", "SUB_BINS", "bristle_table", "texture_table",
            "stroke_texture_keys", "light_vectors", "light_planar", "paint_texture"]
@@ -208,6 +209,7 @@ def light_planar(rgb, height, height_scale, azimuth, elevation, specular, shinin
     lut = (np.linspace(0.0, 1.0, 2049) ** float(shininess)).astype(f)
     flat = lut[int(min(f(Hv[2]) * f(lut.size - 1) + f(0.5), lut.size - 1))]  # as the kernel indexes
     out = np.empty((rgb.shape[1], rgb.shape[2], 3), dtype=f)
-    _texture_kernels.light(rgb, height, out, f(height_scale), f(L[0]), f(L[1]), f(L[2]), f(Hv[0]),
-                           f(Hv[1]), f(Hv[2]), f(AMBIENT), f(specular), lut, f(flat))
+    for_thread(_texture_kernels.light)(rgb, height, out, f(height_scale), f(L[0]), f(L[1]),
+                                       f(L[2]), f(Hv[0]), f(Hv[1]), f(Hv[2]), f(AMBIENT),
+                                       f(specular), lut, f(flat))
     return out

@@ -87,7 +87,7 @@ from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anc
                             path_errors, path_lengths, sample_colors, share_on, take_columns,
                             thin_out, underpainting, unpack_strokes, without_specks)
 
-__all__ = ["CarriedPopulation"]
+__all__ = ["CarriedPopulation", "beside_safe", "render_technique"]
 
 _SIGMA = 2.0  # px: the low-pass under the fidelity tests (a brush's footprint, not its bristles)
 _PRUNE_GROWTH = 1.5   # covered strokes are dropped whenever the set has grown by this factor
@@ -109,6 +109,7 @@ class CarriedPopulation:
         self.color_smoothing = float(color_smoothing)
         self.occlusion_frames = int(occlusion_frames)
         self.line_births = bool(line_births)
+        self.deferrable = beside_safe(technique)  # its render may run beside (render_job)
         self.base = None
         self.shape = None
 
@@ -444,9 +445,12 @@ class CarriedPopulation:
         alive = self.cols["fade"] < 0
         return self.base.id[alive], anchors(self.base)[alive]
 
-    def render(self, frame, seed) -> np.ndarray:
-        out = self.technique.render(self.current(), self.params, seed=seed, source=frame)
-        return to_rgb(check_image(out, name=f"render of '{self.technique.name}'"))
+    def render_job(self, frame, seed):
+        """The frame's render as a call (see :class:`~._stroke_video.StrokeVideo`)."""
+        import functools
+
+        return functools.partial(render_technique, self.technique, self.params,
+                                 self.current(), frame, seed)
 
     def pack(self) -> dict[str, Any]:
         return {"strokes": pack_strokes(self.base), "cols": dict(self.cols), "ink": self.ink,
@@ -463,6 +467,21 @@ class CarriedPopulation:
         self.err_ref, self.alpha_ref = np.array(d["err_ref"]), np.array(d["alpha_ref"])
         self.pending, self.pruned = np.array(d["pending"], bool), int(d["pruned"])
         self.resting = np.array(d.get("resting", np.zeros(self.pending.shape)), np.float32)
+
+
+def beside_safe(technique) -> bool:
+    """Whether *technique*'s renderer may run beside the stylizer
+    (:func:`~._pipeline.render_beside`): the project's own renderers, whose parallel kernels
+    go through :func:`brushwork.jit.for_thread` (tests/video/test_pipeline.py runs each
+    beside a thread busy with parallel kernels); another one may launch parallel kernels of
+    its own, and two threads at once in numba's pool abort the process."""
+    return (getattr(technique.render, "__module__", None) or "").startswith("brushwork.")
+
+
+def render_technique(technique, params, strokes: StrokeSet, frame, seed) -> np.ndarray:
+    """*strokes* rendered by *technique*'s renderer, checked and made RGB."""
+    out = technique.render(strokes, params, seed=seed, source=frame)
+    return to_rgb(check_image(out, name=f"render of '{technique.name}'"))
 
 
 def _appeared(valid: np.ndarray) -> np.ndarray:

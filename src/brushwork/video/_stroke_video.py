@@ -13,7 +13,10 @@ General functions (any :class:`~brushwork.strokes.StrokeSet`, any :class:`Motion
   :func:`pack_strokes` / :func:`unpack_strokes` (exact state for resume).
 
 :class:`StrokeVideo` is the stylizer plumbing of both methods (seeds per shot, the render, the
-state); :class:`~._carried.CarriedPopulation` is the *generic* strategy for stroke techniques without
+state; a population's ``render_job`` is the frame's render as a call that reads nothing its
+next ``advance`` changes, which the driver has run beside the next frame's work where the
+population is ``deferrable``: :func:`~._pipeline.render_beside`).
+:class:`~._carried.CarriedPopulation` is the *generic* strategy for stroke techniques without
 their own video growth (Hertzmann, Haeberli, moments, relaxation, pen and ink): the first frame
 of a shot is painted by the technique, every stroke's control points are carried by the flow,
 its colour is resampled from the frame blurred by its brush radius (keeping its offset from
@@ -578,6 +581,9 @@ class StrokeVideo:
     stroke keeps its bristle texture), and the state is everything both hold."""
 
     uses_motion = True
+    #: set by the driver: reset and step may return a future of the frame, rendered beside
+    #: the next frame's work (:func:`~._pipeline.render_beside`)
+    defer_render = False
 
     def __init__(self, technique, params, options, *, seed: int = 0, first_index: int = 0):
         self.technique, self.params, self.options = technique, params, options
@@ -610,7 +616,10 @@ class StrokeVideo:
         return self._finish(f)
 
     def _finish(self, f):
-        out = self.population.render(f, self.seed)
+        from ._pipeline import render_beside
+
+        out = render_beside(self.population.render_job(f, self.seed),
+                            defer=self.defer_render and self.population.deferrable)
         self.index += 1
         return out
 

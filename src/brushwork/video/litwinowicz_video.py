@@ -234,33 +234,22 @@ class GrownPopulation:
                              order=c["order"], id=c["id"], curve=curve,
                              meta={"technique": "litwinowicz"})
 
-    def render(self, frame, seed) -> np.ndarray:
-        from ..strokes.render import rasterize, render_strokes
+    deferrable = True  # its render (the project's) may run beside: render_job
+
+    def render_job(self, frame, seed):
+        """The frame's render as a call (see :class:`~._stroke_video.StrokeVideo`)."""
+        import functools
 
         made, self._under = self._under, None  # (made beside the births, for this frame)
         sigma = self._under_sigma()
-        canvas = tuple(float(v) for v in frame.reshape(-1, 3).mean(axis=0)) if sigma is None \
-            else made if made is not None else underpainting(frame, sigma)
+        settled = None
         if self.fade_frames > 0:
-            # Fading strokes fade over paint, not over the blurred underpainting: the settled
-            # strokes of the first layer (not fading in or out) are laid first as a flat base
-            # coat, so a stroke fading out reveals its neighbours' paint and one fading in
-            # appears on it (else every fade washes the frame out towards the blur).
-            # The base coat is made on the half-size canvas and enlarged: it shows only
-            # through fades and bristle gaps, and costs a quarter.
-            import cv2
-
             c = self.cols
-            settled = (c["layer"] == 0) & (c["fade"] < 0) & (c["age"] >= self.fade_frames)
-            if settled.any():
-                h, w = self.shape
-                small = half_size(self.cur.select(np.flatnonzero(settled)))
-                under = canvas if np.ndim(canvas) < 2 else cv2.resize(
-                    canvas, small.shape[::-1], interpolation=cv2.INTER_AREA)
-                coat = rasterize(small, self.p, canvas=under, seed=seed,
-                                 brush_texture=False).image
-                canvas = cv2.resize(coat, (w, h), interpolation=cv2.INTER_LINEAR)
-        return render_strokes(self.cur, self.p, canvas=canvas, seed=seed)
+            keep = (c["layer"] == 0) & (c["fade"] < 0) & (c["age"] >= self.fade_frames)
+            if keep.any():
+                settled = self.cur.select(np.flatnonzero(keep))
+        return functools.partial(_paint_frame, self.cur, settled, frame, sigma, made, self.p,
+                                 seed)
 
     def current(self) -> StrokeSet:
         return self.cur
@@ -277,6 +266,32 @@ class GrownPopulation:
         self.cols = {k: np.array(v) for k, v in d["cols"].items()}
         self.ranges, self.next_id = np.array(d["ranges"]), int(d["next_id"])
         self.shape = tuple(int(v) for v in d["shape"])
+
+
+def _paint_frame(strokes, settled, frame, sigma, made, params, seed) -> np.ndarray:
+    """The frame of *strokes*: on the frame's mean colour (*sigma* None) or its underpainting
+    by *sigma* (*made*, or made here), under a flat base coat of the *settled* strokes, if
+    any."""
+    from ..strokes.render import rasterize, render_strokes
+
+    canvas = tuple(float(v) for v in frame.reshape(-1, 3).mean(axis=0)) if sigma is None \
+        else made if made is not None else underpainting(frame, sigma)
+    if settled is not None:
+        # Fading strokes fade over paint, not over the blurred underpainting: the settled
+        # strokes of the first layer (not fading in or out) are laid first as a flat base
+        # coat, so a stroke fading out reveals its neighbours' paint and one fading in
+        # appears on it (else every fade washes the frame out towards the blur).
+        # The base coat is made on the half-size canvas and enlarged: it shows only
+        # through fades and bristle gaps, and costs a quarter.
+        import cv2
+
+        h, w = strokes.shape
+        small = half_size(settled)
+        under = canvas if np.ndim(canvas) < 2 else cv2.resize(
+            canvas, small.shape[::-1], interpolation=cv2.INTER_AREA)
+        coat = rasterize(small, params, canvas=under, seed=seed, brush_texture=False).image
+        canvas = cv2.resize(coat, (w, h), interpolation=cv2.INTER_LINEAR)
+    return render_strokes(strokes, params, canvas=canvas, seed=seed)
 
 
 def _beside(frame, params, sigma, gradients=None):

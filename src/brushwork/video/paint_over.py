@@ -179,6 +179,9 @@ class PaintOver:
         self.err_ref = None   # generic painters: the painting's error where it was painted
         self.alpha_ref = None  # ... and its coverage (both half size, carried by the flow)
         self.new_strokes = 0  # strokes added at the last frame
+        #: set by the driver: reset and step may return a future of the frame, rendered
+        #: beside the next frame's work (:func:`~._pipeline.render_beside`)
+        self.defer_render = False
         self._next_id = self._next_order = self._baseline = 0
 
     # ------------------------------------------------------------------ Hertzmann's layers
@@ -403,13 +406,21 @@ class PaintOver:
             self._next_order = float(new.order.max()) + 1.0
         return live
 
-    def _render(self, live, frame) -> np.ndarray:
-        if self._layered:
-            from ..strokes.render import render_strokes
+    def _render(self, live, frame):
+        """The frame of *live*: rendered now, or a future of it with ``defer_render``
+        (:func:`~._pipeline.render_beside`: *live* is not changed after, each step makes a
+        new set)."""
+        import functools
 
-            return render_strokes(live, self.params, seed=self.seed)
-        out = self.technique.render(live, self.params, seed=self.seed, source=frame)
-        return to_rgb(check_image(out, name=f"render of '{self.technique.name}'"))
+        from ..strokes.render import render_strokes
+        from ._carried import beside_safe, render_technique
+        from ._pipeline import render_beside
+
+        job = functools.partial(render_strokes, live, self.params, seed=self.seed) \
+            if self._layered else functools.partial(render_technique, self.technique,
+                                                    self.params, live, frame, self.seed)
+        return render_beside(job, defer=self.defer_render and (
+            self._layered or beside_safe(self.technique)))
 
     def _finish_layers(self, rgb, live, new, canvas, bare, depicted, checked) -> np.ndarray:
         live = self._grow(live, new)

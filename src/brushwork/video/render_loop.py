@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import os
 import time
+from concurrent.futures import Future
 from contextlib import nullcontext
 from pathlib import Path
 
@@ -188,7 +189,8 @@ class _Output:
 
     def emit(self, t: int, frame, out, motion, stylizer, prev, *, reset: bool,
              stateful: bool = True) -> None:
-        """Frame *t* of the range (not a warm-up frame) stylized as *out*."""
+        """Frame *t* of the range (not a warm-up frame) stylized as *out* (or a future of
+        it: a render beside, :func:`~._pipeline.render_beside`)."""
         from ._pipeline import BackgroundWriter
 
         shot, (index, c_start, c_stop) = self.current()
@@ -201,6 +203,8 @@ class _Output:
             self.resets = []
         if reset:
             self.resets.append(t)
+        if counter.meter_params is not None and isinstance(out, Future):
+            out = out.result()
         self.writer.write(out)
         if counter.debug and t in counter.debug[1] and t >= shot.start:
             _driver_views(counter.debug[0], t, frame, out, motion)
@@ -270,10 +274,14 @@ def _streaming(plan, job, items, reader, begin, custom, timings, counter) -> Non
                 reset = t == shot.start - shot.lead
                 if reset:
                     stylizer = m.create(plan.range_start + t)
+                    if hasattr(stylizer, "defer_render"):  # its render beside the next frame
+                        stylizer.defer_render = not counter.debug  # (whose views it would miss)
                     out = stylizer.reset(frame)
                 else:
                     out = stylizer.step(frame, motion)
             timings["stylize"] += time.perf_counter() - tick
+            if warm and isinstance(out, Future):
+                out.result()  # (what it raised)
             if not warm:
                 output.emit(t, frame, out, motion, stylizer, frame, reset=reset)
             prev, t = frame, t + 1

@@ -23,7 +23,11 @@ A stylizer never reads files and never estimates flow: the driver
 progress and resume.  Each shot gets a stylizer of its own (``first_index`` its first frame),
 so shots can be rendered apart; ``reset`` must therefore not depend on earlier shots.
 Frames are contract images (float32 RGB in [0, 1]); what a stylizer returns is checked and
-made RGB.  The driver copies each returned frame before encoding it in the background.
+made RGB.  The driver copies each returned frame before encoding it in the background.  A
+stylizer with a ``defer_render`` attribute (the stroke methods) has it set by the driver
+(unless debug views are asked for); its ``reset`` and ``step`` may then return a
+:class:`concurrent.futures.Future` of the frame, rendered on a worker thread while the next
+frame's work goes on (:func:`~._pipeline.render_beside`), which the driver hands to the encoder.
 
 Temporal methods
 ----------------
