@@ -136,6 +136,39 @@ def test_replace_validates_again():
         s.replace(radius=-1)
 
 
+@pytest.mark.parametrize("field, bad, message", [
+    ("color", 1.5, "color must be in"), ("opacity", -0.1, "opacity must be in"),
+    ("id", [0, 1, 1, 2], "id must be unique"), ("curve", "zigzag", "curve must be one of"),
+    ("order", np.nan, "order must be finite"), ("points", np.inf, "points must be finite"),
+    ("background", (2, 0, 0), "background must be"),
+])
+def test_replace_checks_what_it_replaces(field, bad, message):
+    s = _random_set(4)
+    if field == "points":
+        bad = np.full(s.points.shape, bad)
+    with pytest.raises(ParameterError, match=message):
+        s.replace(**{field: bad})
+
+
+def test_replace_keeps_the_arrays_it_does_not_replace_and_gives_what_the_constructor_gives():
+    s = _random_set(4)
+    t = s.replace(opacity=0.5)
+    assert all(getattr(t, k) is getattr(s, k) for k in ("points", "offsets", "radius", "color",
+                                                        "order", "id", "curve"))
+    assert not t.opacity.flags.writeable and t.opacity.dtype == np.float32
+    made = StrokeSet(s.points, s.offsets, s.radius, s.color, 0.5, shape=s.shape, order=s.order,
+                     id=s.id, curve=s.curve, background=s.background, meta=s.meta)
+    for k in ("points", "offsets", "radius", "color", "opacity", "order", "id", "curve",
+              "background"):
+        a, b = getattr(t, k), getattr(made, k)
+        assert a.dtype == b.dtype and a.tobytes() == b.tobytes()
+    assert t.shape == s.shape and t.meta == s.meta
+    moved = s.replace(points=s.points + 1)
+    assert np.array_equal(moved.points, s.points + 1) and moved.id is s.id
+    with pytest.raises(ParameterError, match="need a new radius"):  # other strokes, other fields
+        s.replace(points=s.points[:2], offsets=[0, 1, 2])
+
+
 def test_short_floats_read_back_bit_for_bit():
     rng = np.random.default_rng(3)
     vals = np.concatenate([rng.uniform(-2000, 2000, 20000), rng.random(20000), 10.0 ** rng.uniform(-30, 30, 2000),

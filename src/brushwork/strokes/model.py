@@ -94,6 +94,63 @@ def _frozen(arr: np.ndarray) -> np.ndarray:
     return arr
 
 
+def _checked_geometry(points, offsets) -> tuple[np.ndarray, np.ndarray]:
+    """Control points ``(m, 2)`` float32 and stroke starts ``(n + 1,)`` int64, checked."""
+    pts = np.asarray(points, dtype=np.float64).reshape(-1, 2) if np.size(points) else np.zeros((0, 2))
+    off = np.asarray(offsets)
+    if off.ndim != 1 or off.size < 1 or off.dtype.kind not in "iu":
+        raise ParameterError("offsets must be a 1-D integer array of n + 1 stroke starts")
+    off = off.astype(np.int64)
+    n = off.size - 1
+    if off[0] != 0 or off[-1] != len(pts) or (n and np.any(np.diff(off) < 1)):
+        raise ParameterError(f"offsets must start at 0, end at the number of points ({len(pts)}) "
+                             "and give every stroke at least one point")
+    if not np.isfinite(pts).all():
+        raise ParameterError("points must be finite")
+    return _frozen(pts.astype(np.float32)), _frozen(off)
+
+
+def _checked_radius(radius, n: int) -> np.ndarray:
+    rad = _per_stroke("radius", radius, n, np.float32)
+    if n and not (rad.min() > 0):
+        raise ParameterError(f"radius must be > 0, got {rad.min()!r}")
+    return _frozen(rad)
+
+
+def _unit(name: str, width: int | None = None):
+    def check(value, n: int) -> np.ndarray:
+        arr = _per_stroke(name, value, n, np.float32, width)
+        if arr.size and (arr.min() < 0 or arr.max() > 1):
+            raise ParameterError(f"{name} must be in [0, 1], got values in "
+                                 f"[{arr.min():g}, {arr.max():g}]")
+        return _frozen(arr)
+    return check
+
+
+def _checked_ids(id, n: int) -> np.ndarray:
+    ids = np.asarray(id)
+    if ids.shape != (n,) or (n and ids.dtype.kind not in "iu"):
+        raise ParameterError(f"id must be {n} integers, got shape {ids.shape} ({ids.dtype})")
+    ids = ids.astype(np.int64)
+    # increasing ids (the usual case) are unique without counting them
+    if n and (ids.min() < 0 or (not (np.diff(ids) > 0).all() and not _distinct(ids))):
+        raise ParameterError("id must be unique non-negative integers")
+    return _frozen(ids)
+
+
+def _checked_background(background) -> np.ndarray:
+    bg = _per_stroke("background", background, 1, np.float32, 3)[0]
+    if bg.min() < 0 or bg.max() > 1:
+        raise ParameterError(f"background must be an RGB colour in [0, 1], got {tuple(bg.tolist())}")
+    return _frozen(bg)
+
+
+# each per-stroke field's check: (value, number of strokes) -> its frozen array
+_CHECKS = {"radius": _checked_radius, "color": _unit("color", 3), "opacity": _unit("opacity"),
+           "order": lambda v, n: _frozen(_per_stroke("order", v, n, np.float64)),
+           "id": _checked_ids, "curve": lambda v, n: _frozen(_curve_codes(v, n))}
+
+
 class StrokeSet:
     """A painting: ``n`` brush strokes as parallel arrays (see the module docstring).
 
@@ -132,50 +189,22 @@ class StrokeSet:
 
     def __init__(self, points, offsets, radius, color, opacity=1.0, *, shape, order=None, id=None,
                  curve="bspline", background=(1.0, 1.0, 1.0), meta: Mapping[str, Any] | None = None):
-        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2) if np.size(points) else np.zeros((0, 2))
-        off = np.asarray(offsets)
-        if off.ndim != 1 or off.size < 1 or off.dtype.kind not in "iu":
-            raise ParameterError("offsets must be a 1-D integer array of n + 1 stroke starts")
-        off = off.astype(np.int64)
+        pts, off = _checked_geometry(points, offsets)
         n = off.size - 1
-        if off[0] != 0 or off[-1] != len(pts) or (n and np.any(np.diff(off) < 1)):
-            raise ParameterError(f"offsets must start at 0, end at the number of points ({len(pts)}) "
-                                 "and give every stroke at least one point")
-        if not np.isfinite(pts).all():
-            raise ParameterError("points must be finite")
         try:
             h, w = (int(v) for v in shape)
         except (TypeError, ValueError):
             raise ParameterError(f"shape must be (height, width), got {shape!r}") from None
         if h < 1 or w < 1 or h > 1 << 16 or w > 1 << 16:
             raise ParameterError(f"shape must be positive and at most 65536, got {(h, w)}")
-        rad = _per_stroke("radius", radius, n, np.float32)
-        if n and not (rad.min() > 0):
-            raise ParameterError(f"radius must be > 0, got {rad.min()!r}")
-        col = _per_stroke("color", color, n, np.float32, 3)
-        opa = _per_stroke("opacity", opacity, n, np.float32)
-        for name, arr in (("color", col), ("opacity", opa)):
-            if arr.size and (arr.min() < 0 or arr.max() > 1):
-                raise ParameterError(f"{name} must be in [0, 1], got values in "
-                                     f"[{arr.min():g}, {arr.max():g}]")
-        order = np.arange(n, dtype=np.float64) if order is None else _per_stroke("order", order, n, np.float64)
-        ids = np.arange(n, dtype=np.int64) if id is None else np.asarray(id)  # increasing ids
-        # (the usual case) are unique without the sort of np.unique
-        if ids.shape != (n,) or (n and ids.dtype.kind not in "iu"):
-            raise ParameterError(f"id must be {n} integers, got shape {ids.shape} ({ids.dtype})")
-        ids = ids.astype(np.int64)
-        if n and (ids.min() < 0 or (not (np.diff(ids) > 0).all() and not _distinct(ids))):
-            raise ParameterError("id must be unique non-negative integers")
-        bg = _per_stroke("background", background, 1, np.float32, 3)[0]
-        if bg.min() < 0 or bg.max() > 1:
-            raise ParameterError(f"background must be an RGB colour in [0, 1], got {tuple(bg.tolist())}")
-        self.points = _frozen(pts.astype(np.float32))
-        self.offsets = _frozen(off)
-        self.radius, self.color, self.opacity = _frozen(rad), _frozen(col), _frozen(opa)
-        self.order, self.id = _frozen(order), _frozen(ids)
-        self.curve = _frozen(_curve_codes(curve, n))
+        fields = {"radius": radius, "color": color, "opacity": opacity,
+                  "order": np.arange(n, dtype=np.float64) if order is None else order,
+                  "id": np.arange(n, dtype=np.int64) if id is None else id, "curve": curve}
+        self.points, self.offsets = pts, off
+        for k, v in fields.items():
+            setattr(self, k, _CHECKS[k](v, n))
         self.height, self.width = h, w
-        self.background = _frozen(bg)
+        self.background = _checked_background(background)
         self.meta = dict(meta or {})
 
     # ------------------------------------------------------------------ construction
@@ -215,12 +244,26 @@ class StrokeSet:
         if unknown:
             raise ParameterError(f"unknown StrokeSet field {sorted(unknown)[0]!r}; fields are: "
                                  f"{', '.join(_FIELDS)}, background, meta")
-        f = self._fields()
-        f.update(fields)
-        pts, off = f.pop("points"), f.pop("offsets")
-        return StrokeSet(pts, off, f.pop("radius"), f.pop("color"), f.pop("opacity"),
-                         shape=self.shape, background=extra.get("background", self.background),
-                         meta=extra.get("meta", self.meta), **f)
+        # only what is replaced is checked: the rest was when this set was made (checking
+        # every field again cost 4 ms a frame of the carried stroke methods at 640 x 272)
+        s = object.__new__(StrokeSet)
+        s.points, s.offsets = self.points, self.offsets
+        if "points" in fields or "offsets" in fields:
+            s.points, s.offsets = _checked_geometry(fields.pop("points", self.points),
+                                                    fields.pop("offsets", self.offsets))
+        n = s.offsets.size - 1
+        for k in _FIELDS[2:]:
+            if k in fields:
+                setattr(s, k, _CHECKS[k](fields[k], n))
+            elif n != len(self):
+                raise ParameterError(f"{n} strokes need a new {k} too (this set has {len(self)})")
+            else:
+                setattr(s, k, getattr(self, k))
+        s.height, s.width = self.height, self.width
+        s.background = _checked_background(extra["background"]) if "background" in extra \
+            else self.background
+        s.meta = dict(extra.get("meta", self.meta) or {})
+        return s
 
     def append(self, points: Sequence, radius, color, opacity=1.0, *, order=None, id=None,
                curve="bspline") -> "StrokeSet":
