@@ -121,7 +121,7 @@ def test_a_render_beside_runs_on_the_worker_with_serial_kernels(monkeypatch, thr
     out = render_beside(_job, defer=defer)
     assert isinstance(out, Future) is beside
     name, serial = out.result() if beside else out
-    assert (name == "brushwork-beside_0") is beside
+    assert (name == "brushwork-render_0") is beside
     assert serial  # serial kernels wherever it ran: the same bits either way
     from brushwork import jit
 

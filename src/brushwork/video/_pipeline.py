@@ -38,25 +38,26 @@ def overlapping() -> bool:
     return os.environ.get("NUMBA_NUM_THREADS", "").strip() != "1"
 
 
-_BESIDE: list = []  # the worker thread of :func:`beside`, made on first use
-_BESIDE_LOCK = threading.Lock()
+_WORKERS: dict = {}  # the worker threads of :func:`beside`, by name, made on first use
+_WORKERS_LOCK = threading.Lock()
 
 
-def beside(fn, *args):
-    """``fn(*args)`` started on a worker thread beside the stylizer, in the caller's context
-    (debug views): a future, or None where the stages of a render run in turn (a process
-    given one core, :func:`overlapping`; the caller then does the work itself).  For work
-    that releases the GIL (compiled kernels, OpenCV) and that the caller needs later in the
-    same frame.  The caller runs no parallel kernel until it has the result when *fn* may
-    run one (numba's workqueue layer takes one caller at a time)."""
+def beside(fn, *args, worker: str = "beside"):
+    """``fn(*args)`` started on a worker thread beside the stylizer (one thread per *worker*
+    name, its calls in turn), in the caller's context (debug views): a future, or None where
+    the stages of a render run in turn (a process given one core, :func:`overlapping`; the
+    caller then does the work itself).  For work that releases the GIL (compiled kernels,
+    OpenCV) and that the caller needs later in the same frame.  The caller runs no parallel
+    kernel until it has the result when *fn* may run one (numba's workqueue layer takes
+    one caller at a time)."""
     import contextvars
 
     if not overlapping():
         return None
-    with _BESIDE_LOCK:
-        if not _BESIDE:
-            _BESIDE.append(ThreadPoolExecutor(1, thread_name_prefix="brushwork-beside"))
-    return _BESIDE[0].submit(contextvars.copy_context().run, fn, *args)
+    with _WORKERS_LOCK:
+        if worker not in _WORKERS:
+            _WORKERS[worker] = ThreadPoolExecutor(1, thread_name_prefix=f"brushwork-{worker}")
+    return _WORKERS[worker].submit(contextvars.copy_context().run, fn, *args)
 
 
 def _serially(job):
@@ -73,11 +74,13 @@ def render_beside(job, *, defer: bool = True):
     with the next frame (a future of the frame, which the driver hands to the encoder); else
     now (the frame).  Serial kernels either way, so where a frame was rendered cannot change
     a bit of it (a twin under fast-math may round otherwise than its parallel kernel), and
-    a render beside runs no parallel kernel, so the stylizer's may meanwhile.  The render
+    a render beside runs no parallel kernel, so the stylizer's may meanwhile.  Its own
+    worker thread: the stylizer's work beside (:func:`beside`) does not wait for the last
+    frame's render (the Litwinowicz painter's fields waited 24 ms a frame).  The render
     of a frame of 640 x 272 is a fifth to a third of a carried method's frame; beside, a
     carried Haeberli painting ran 11-25 % faster end to end."""
     if defer:
-        future = beside(_serially, job)
+        future = beside(_serially, job, worker="render")
         if future is not None:
             return future
     return _serially(job)
