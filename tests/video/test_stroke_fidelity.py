@@ -118,6 +118,51 @@ def test_fresh_paintings_are_made_only_around_what_needs_them():
     assert _boxes(mask, 8) == [(0, 0, 100, 200)]
 
 
+def _merged_as_written(boxes, cost):
+    """paint_boxes' merge rule, box by box in Python (what its kernel must give)."""
+    boxes = [list(b) for b in boxes]
+
+    def size(b):
+        return (b[2] - b[0]) * (b[3] - b[1])
+
+    merged = True
+    while merged:
+        merged = False
+        out = []
+        for b in boxes:
+            for o in out:
+                u = [min(o[0], b[0]), min(o[1], b[1]), max(o[2], b[2]), max(o[3], b[3])]
+                if b[0] < o[2] and o[0] < b[2] and b[1] < o[3] and o[1] < b[3] and \
+                        size(u) <= size(o) + size(b) + cost:
+                    o[:] = u
+                    merged = True
+                    break
+            else:
+                out.append(b)
+        boxes = out
+    return boxes
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_boxes_merge_as_the_rule_says(seed):
+    """paint_boxes' merging (a kernel: a frame's hundreds of specks) against the rule in
+    Python: every box joins the first kept one it overlaps whose union costs no more than
+    both plus the cost, in passes until none does."""
+    from brushwork.video import _stroke_video_kernels as K
+
+    rng = np.random.default_rng(seed)
+    n = [0, 1, 40, 300, 300, 800][seed]
+    y0, x0 = rng.integers(0, 140, n), rng.integers(0, 300, n)
+    boxes = np.stack([y0, x0, y0 + rng.integers(1, 30, n), x0 + rng.integers(1, 30, n)],
+                     axis=1).astype(np.int64)
+    for cost in (0, 64, 1024):
+        want = _merged_as_written(boxes.tolist(), cost)
+        got = boxes.copy()
+        assert got[:K.merge_boxes(got, cost)].tolist() == want
+        if n >= 300:
+            assert len(want) < n  # (some merged)
+
+
 def test_fresh_paintings_keep_to_the_repaint_budget_most_needed_first():
     from brushwork.video._stroke_video import paint_boxes
 

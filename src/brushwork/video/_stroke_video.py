@@ -170,27 +170,18 @@ def paint_boxes(mask: np.ndarray, grow: int, whole: float = 0.6, budget: float =
     h, w = mask.shape
     if not mask.any():
         return []
+    from . import _stroke_video_kernels as K
+
     n, _, stats, _ = cv2.connectedComponentsWithStats(mask.astype(np.uint8), connectivity=8)
-    boxes = [[max(y - grow, 0), max(x - grow, 0), min(y + bh + grow, h), min(x + bw + grow, w)]
-             for x, y, bw, bh, _ in stats[1:].tolist()]
+    x, y, bw, bh = (stats[1:, k].astype(np.int64) for k in range(4))
+    grown = np.stack([np.maximum(y - grow, 0), np.maximum(x - grow, 0),
+                      np.minimum(y + bh + grow, h), np.minimum(x + bw + grow, w)], axis=1)
+    # union of overlapping boxes, where the union costs no more than both
+    boxes = grown[:K.merge_boxes(grown, int(cost))].tolist()
+
     def size(b):
         return (b[2] - b[0]) * (b[3] - b[1])
 
-    merged = True
-    while merged:  # union of overlapping boxes, where the union costs no more than both
-        merged = False
-        out: list[list[int]] = []
-        for b in boxes:
-            for o in out:
-                u = [min(o[0], b[0]), min(o[1], b[1]), max(o[2], b[2]), max(o[3], b[3])]
-                if b[0] < o[2] and o[0] < b[2] and b[1] < o[3] and o[1] < b[3] and \
-                        size(u) <= size(o) + size(b) + cost:
-                    o[:] = u
-                    merged = True
-                    break
-            else:
-                out.append(b)
-        boxes = out
     area = [size(b) for b in boxes]
     if sum(area) > whole * h * w and budget >= whole:
         return [(0, 0, h, w)]

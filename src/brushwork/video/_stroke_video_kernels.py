@@ -4,6 +4,7 @@
   cells at least a distance wide, the deaths by density of :func:`~._stroke_video.thin_out`
   (points visited in their random order) and the births' distance tests on them
   (:class:`~._stroke_video.PointGrid`).
+- :func:`merge_boxes`: the overlapping boxes of :func:`~._stroke_video.paint_boxes` merged.
 
 Nothing here checks its arguments.
 """
@@ -90,3 +91,34 @@ def near_on_grid(q, xy, x0, y0, cell, gw, gh, starts, members, r2, out):
     for k in range(q.shape[0]):
         out[k] = _close_on_grid(xy, q[k, 0], q[k, 1], -1, x0, y0, cell, gw, gh, starts,
                                 members, r2, every, False, True)
+
+
+@kernel
+def merge_boxes(boxes, cost):
+    """Merge the boxes ``(n, 4)`` ``(y0, x0, y1, x1)`` in place, in passes until none merges:
+    each box in turn joins the first kept box it overlaps whose union is not larger than
+    both plus *cost* pixels, else it is kept; returns the number kept (``boxes[:m]``).  (A
+    frame's hundreds of specks cost 5 ms a frame in the same loop in Python.)"""
+    n = boxes.shape[0]
+    merged = True
+    while merged:
+        merged = False
+        m = 0  # the boxes kept in this pass: boxes[:m] (m <= i: read before written)
+        for i in range(n):
+            b0, b1, b2, b3 = boxes[i, 0], boxes[i, 1], boxes[i, 2], boxes[i, 3]
+            joined = False
+            for j in range(m):
+                o0, o1, o2, o3 = boxes[j, 0], boxes[j, 1], boxes[j, 2], boxes[j, 3]
+                if b0 < o2 and o0 < b2 and b1 < o3 and o1 < b3:
+                    u0, u1, u2, u3 = min(o0, b0), min(o1, b1), max(o2, b2), max(o3, b3)
+                    if (u2 - u0) * (u3 - u1) <= (o2 - o0) * (o3 - o1) + (b2 - b0) * (b3 - b1) \
+                            + cost:
+                        boxes[j, 0], boxes[j, 1], boxes[j, 2], boxes[j, 3] = u0, u1, u2, u3
+                        merged = True
+                        joined = True
+                        break
+            if not joined:
+                boxes[m, 0], boxes[m, 1], boxes[m, 2], boxes[m, 3] = b0, b1, b2, b3
+                m += 1
+        n = m
+    return n
