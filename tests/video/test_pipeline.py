@@ -85,7 +85,8 @@ def test_the_writer_encodes_on_the_calling_thread_when_the_process_has_one(monke
         assert all(np.array_equal(a, b) for a, b in zip(sink.frames, frames))
 
 
-def test_a_one_thread_render_gives_the_frames_of_a_threaded_one(monkeypatch, frames, tmp_path):
+def _one_and_two_threads(monkeypatch, frames, tmp_path, spec, **options):
+    """The PNG frames of *spec* rendered with one thread and with two: the same bytes."""
     src = tmp_path / "in.mp4"
     with VideoWriter(src, fps=25, crf=8) as w:
         for f in frames:
@@ -95,11 +96,15 @@ def test_a_one_thread_render_gives_the_frames_of_a_threaded_one(monkeypatch, fra
         monkeypatch.setenv("NUMBA_NUM_THREADS", threads)
         out = tmp_path / f"out{threads}"
         out.mkdir()
-        render_video("abstraction:toon", src, out / "%03d.png", seed=0)
+        render_video(spec, src, out / "%03d.png", **options)
         outs[threads] = sorted(out.glob("*.png"))
     assert len(outs["1"]) == len(frames)
     for a, b in zip(outs["1"], outs["2"]):
         assert a.read_bytes() == b.read_bytes()
+
+
+def test_a_one_thread_render_gives_the_frames_of_a_threaded_one(monkeypatch, frames, tmp_path):
+    _one_and_two_threads(monkeypatch, frames, tmp_path, "abstraction:toon", seed=0)
 
 
 def _job():
@@ -152,20 +157,7 @@ def test_a_stroke_render_beside_gives_the_frames_of_one_in_turn(monkeypatch, fra
     """The stroke methods render each frame beside the next frame's work (with two threads)
     or after it (with one): the same frames (carried Haeberli strokes; Litwinowicz's own
     population with its fades' base coat; ink; paint-over's layers and its generic path)."""
-    src = tmp_path / "in.mp4"
-    with VideoWriter(src, fps=25, crf=8) as w:
-        for f in frames[:6]:
-            w.write(f)
-    outs = {}
-    for threads in ("1", "2"):
-        monkeypatch.setenv("NUMBA_NUM_THREADS", threads)
-        out = tmp_path / f"out{threads}"
-        out.mkdir()
-        render_video(spec, src, out / "%03d.png", temporal=temporal, seed=3)
-        outs[threads] = sorted(out.glob("*.png"))
-    assert len(outs["1"]) == 6
-    for a, b in zip(outs["1"], outs["2"]):
-        assert a.read_bytes() == b.read_bytes()
+    _one_and_two_threads(monkeypatch, frames[:6], tmp_path, spec, temporal=temporal, seed=3)
 
 
 BUSY_POOL = """
