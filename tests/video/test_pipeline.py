@@ -86,7 +86,7 @@ def test_the_writer_encodes_on_the_calling_thread_when_the_process_has_one(monke
 
 
 def _one_and_two_threads(monkeypatch, frames, tmp_path, spec, **options):
-    """The PNG frames of *spec* rendered with one thread and with two: the same bytes."""
+    """The bytes of the PNG frames of *spec* rendered with one thread and with two."""
     src = tmp_path / "in.mp4"
     with VideoWriter(src, fps=25, crf=8) as w:
         for f in frames:
@@ -97,14 +97,13 @@ def _one_and_two_threads(monkeypatch, frames, tmp_path, spec, **options):
         out = tmp_path / f"out{threads}"
         out.mkdir()
         render_video(spec, src, out / "%03d.png", **options)
-        outs[threads] = sorted(out.glob("*.png"))
-    assert len(outs["1"]) == len(frames)
-    for a, b in zip(outs["1"], outs["2"]):
-        assert a.read_bytes() == b.read_bytes()
+        outs[threads] = [p.read_bytes() for p in sorted(out.glob("*.png"))]
+    return outs["1"], outs["2"]
 
 
 def test_a_one_thread_render_gives_the_frames_of_a_threaded_one(monkeypatch, frames, tmp_path):
-    _one_and_two_threads(monkeypatch, frames, tmp_path, "abstraction:toon", seed=0)
+    one, two = _one_and_two_threads(monkeypatch, frames, tmp_path, "abstraction:toon", seed=0)
+    assert len(one) == len(frames) and one == two
 
 
 def _job():
@@ -157,7 +156,9 @@ def test_a_stroke_render_beside_gives_the_frames_of_one_in_turn(monkeypatch, fra
     """The stroke methods render each frame beside the next frame's work (with two threads)
     or after it (with one): the same frames (carried Haeberli strokes; Litwinowicz's own
     population with its fades' base coat; ink; paint-over's layers and its generic path)."""
-    _one_and_two_threads(monkeypatch, frames[:6], tmp_path, spec, temporal=temporal, seed=3)
+    one, two = _one_and_two_threads(monkeypatch, frames[:6], tmp_path, spec,
+                                    temporal=temporal, seed=3)
+    assert len(one) == 6 and one == two
 
 
 BUSY_POOL = """
