@@ -37,6 +37,22 @@ def test_the_compiled_deaths_are_the_rule_applied_point_by_point(n, distance, se
     assert np.array_equal(got, _brute_force(xy, distance, np.random.default_rng(seed + 1)))
 
 
+@pytest.mark.parametrize("spread", [1.0, 10000.0])
+def test_the_generator_is_drawn_only_when_someone_dies(spread):
+    """The order of the deaths is drawn from the generator only where two points are close
+    (a static shot draws nothing): after thin_out, the generator is where it would be after
+    one permutation of the points, or untouched."""
+    xy = np.random.default_rng(5).random((300, 2)) * spread
+    rng, ref = np.random.default_rng(9), np.random.default_rng(9)
+    keep = thin_out(xy, 2.0, rng)
+    dies = not keep.all()
+    assert dies is (spread == 1.0)
+    if dies:
+        ref.permutation(len(xy))
+    assert rng.bit_generator.state == ref.bit_generator.state
+    assert rng.random() == ref.random()
+
+
 def test_the_survivors_keep_the_distance():
     xy = np.random.default_rng(3).random((2000, 2)) * 100
     keep = thin_out(xy, 3.0, np.random.default_rng(4))
@@ -63,7 +79,6 @@ def test_the_grids_tests_are_the_distances_point_by_point(n, m, distance, seed):
         dd = np.hypot(*(xy[:i][want[:i]] - xy[i]).T)
         want[i] = not (dd <= distance).any()
     assert np.array_equal(keep, want)
-    assert grid.any_close(distance) == bool(n and not want.all())
 
 
 def test_a_grid_refuses_a_distance_wider_than_its_cells():

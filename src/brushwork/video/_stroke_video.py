@@ -335,12 +335,16 @@ def thin_out(xy: np.ndarray, distance: float, rng) -> np.ndarray:
     # exactly the distance into a death on the next frame
     r = distance * (1.0 - 1e-5)
     grid = PointGrid(xy, r)
-    if not grid.any_close(r):  # (no draw from the generator then, as ever)
-        return keep
+    # the generator is left as it was when no two points are that close (as ever): they are
+    # exactly when nobody dies (the first of a close pair to be visited does), so the
+    # order is drawn, and given back when it killed nobody -- not found by a test pass
+    # first, which cost as much as the deaths (1.8 ms a layer and frame at 640 x 272)
+    before = rng.bit_generator.state
     rank = rng.permutation(len(xy))
     order = np.empty(len(xy), np.int64)
     order[rank] = np.arange(len(xy))  # the points by increasing rank
-    grid.thin(order, r, keep)
+    if not grid.thin(order, r, keep):
+        rng.bit_generator.state = before
     return keep
 
 
@@ -384,11 +388,6 @@ class PointGrid:
         return int(K.thin_on_grid(self.xy, np.ascontiguousarray(order, np.int64),
                                   *self._geometry(distance), float(distance) ** 2,
                                   bool(earlier), keep))
-
-    def any_close(self, distance: float) -> bool:
-        """Whether two of the points lie within *distance* of each other."""
-        return self.thin(np.arange(len(self.xy)), distance, np.ones(len(self.xy), bool),
-                         earlier=True) > 0
 
     def near(self, q, distance: float) -> np.ndarray:
         """Bool ``(m,)``: whether some point lies closer than *distance* to each of *q*."""
