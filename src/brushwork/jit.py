@@ -395,7 +395,7 @@ def serial_kernels():
     parallel kernels (numba's workqueue pool takes one caller at a time; a second one at
     once aborts the process), such as a frame's render beside the next frame's stroke
     bookkeeping (:func:`brushwork.video._pipeline.render_beside`)."""
-    old = getattr(_THREAD, "serial", False)
+    old = _serial_here()
     _THREAD.serial = True
     try:
         yield
@@ -403,9 +403,13 @@ def serial_kernels():
         _THREAD.serial = old
 
 
+def _serial_here() -> bool:
+    return getattr(_THREAD, "serial", False)
+
+
 def for_thread(k):
     """The parallel kernel *k*, or its serial twin inside :func:`serial_kernels`."""
-    return _serial_twin(k) if getattr(_THREAD, "serial", False) else k
+    return _serial_twin(k) if _serial_here() else k
 
 
 def sized(k, items: int):
@@ -417,7 +421,7 @@ def sized(k, items: int):
     (the twins of Hertzmann's stroke growth and of the render's segment table were a
     rounding off).  tests/test_jit.py checks every kernel called through here.  Inside
     :func:`serial_kernels`, always the twin."""
-    if items >= PARALLEL_ITEMS and not getattr(_THREAD, "serial", False):
+    if items >= PARALLEL_ITEMS and not _serial_here():
         return k
     return _serial_twin(k)
 

@@ -166,7 +166,7 @@ import threading, numpy as np
 import brushwork
 from brushwork import jit
 from brushwork.jit import parallel_kernel, prange
-from brushwork.video._carried import render_technique
+from brushwork.video._stroke_video import render_technique
 from brushwork.video.litwinowicz_video import _paint_frame
 from skimage import data
 
@@ -238,7 +238,7 @@ def test_every_stroke_render_runs_beside_a_busy_pool_without_a_parallel_kernel(t
 
 def test_only_the_projects_own_renderers_render_beside():
     import brushwork
-    from brushwork.video._carried import beside_safe
+    from brushwork.video._stroke_video import beside_safe
 
     strokes = [t for t in brushwork.techniques().values() if t.kind == "strokes"]
     assert len(strokes) >= 8 and all(beside_safe(t) for t in strokes)

@@ -82,12 +82,13 @@ from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
 from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
-                            carry_strokes, fade_factor, flat_half_raster, fresh_keys, half_size,
-                            join_columns, median_spacing, near_points, pack_strokes, paint_boxes,
-                            path_errors, path_lengths, sample_colors, share_on, take_columns,
-                            thin_out, underpainting, unpack_strokes, without_specks)
+                            beside_safe, carry_strokes, fade_factor, flat_half_raster,
+                            fresh_keys, half_size, join_columns, median_spacing, near_points,
+                            pack_strokes, paint_boxes, path_errors, path_lengths,
+                            render_technique, sample_colors, share_on, take_columns, thin_out,
+                            underpainting, unpack_strokes, without_specks)
 
-__all__ = ["CarriedPopulation", "beside_safe", "render_technique"]
+__all__ = ["CarriedPopulation"]
 
 _SIGMA = 2.0  # px: the low-pass under the fidelity tests (a brush's footprint, not its bristles)
 _PRUNE_GROWTH = 1.5   # covered strokes are dropped whenever the set has grown by this factor
@@ -467,21 +468,6 @@ class CarriedPopulation:
         self.err_ref, self.alpha_ref = np.array(d["err_ref"]), np.array(d["alpha_ref"])
         self.pending, self.pruned = np.array(d["pending"], bool), int(d["pruned"])
         self.resting = np.array(d.get("resting", np.zeros(self.pending.shape)), np.float32)
-
-
-def beside_safe(technique) -> bool:
-    """Whether *technique*'s renderer may run beside the stylizer
-    (:func:`~._pipeline.render_beside`): the project's own renderers, whose parallel kernels
-    go through :func:`brushwork.jit.for_thread` (tests/video/test_pipeline.py runs each
-    beside a thread busy with parallel kernels); another one may launch parallel kernels of
-    its own, and two threads at once in numba's pool abort the process."""
-    return (getattr(technique.render, "__module__", None) or "").startswith("brushwork.")
-
-
-def render_technique(technique, params, strokes: StrokeSet, frame, seed) -> np.ndarray:
-    """*strokes* rendered by *technique*'s renderer, checked and made RGB."""
-    out = technique.render(strokes, params, seed=seed, source=frame)
-    return to_rgb(check_image(out, name=f"render of '{technique.name}'"))
 
 
 def _appeared(valid: np.ndarray) -> np.ndarray:

@@ -56,7 +56,8 @@ __all__ = ["StrokeMotionParams", "StrokeVideo", "anchors", "carry_strokes", "sam
            "underpainting",
            "fresh_keys", "rng_state", "rng_from_state", "pack_strokes", "unpack_strokes",
            "median_spacing", "take_columns", "flat_half_raster", "join_columns",
-           "without_specks", "boxes_with_specks", "BOX_COST"]
+           "without_specks", "boxes_with_specks", "BOX_COST", "beside_safe",
+           "render_technique"]
 
 _FIELDS = ("points", "offsets", "radius", "color", "opacity", "order", "id", "curve")
 BOX_COST = 1024  # px: what painting one more box costs beyond its area (the painter's setup)
@@ -562,6 +563,21 @@ def age_and_fade(cols: dict[str, np.ndarray], dying: np.ndarray, frames: int) ->
     start = dying & ~was
     cols["fade"][start] = max(frames - 1, 0)
     return cols["fade"] == 0
+
+
+def beside_safe(technique) -> bool:
+    """Whether *technique*'s renderer may run beside the stylizer
+    (:func:`~._pipeline.render_beside`): the project's own renderers, whose parallel kernels
+    go through :func:`brushwork.jit.for_thread` (tests/video/test_pipeline.py runs each
+    beside a thread busy with parallel kernels); another one may launch parallel kernels of
+    its own, and two threads at once in numba's pool abort the process."""
+    return (getattr(technique.render, "__module__", None) or "").startswith("brushwork.")
+
+
+def render_technique(technique, params, strokes: StrokeSet, frame, seed) -> np.ndarray:
+    """*strokes* rendered by *technique*'s renderer, checked and made RGB."""
+    out = technique.render(strokes, params, seed=seed, source=frame)
+    return to_rgb(check_image(out, name=f"render of '{technique.name}'"))
 
 
 class StrokeVideo:

@@ -98,6 +98,8 @@ class GrownPopulation:
         Opacity ramps of births and deaths (Hays & Essa); 0 for none.
     """
 
+    deferrable = True  # its render (the project's own) may run beside: render_job
+
     def __init__(self, params: LitwinowiczParams, options: StrokeMotionParams, scales=(1.0,),
                  fade_frames: int = 0, color_smoothing: float = 0.0):
         self.p, self.options = params, options
@@ -233,8 +235,6 @@ class GrownPopulation:
         self.cur = StrokeSet(points, offsets, c["radius"], color, opacity, shape=self.shape,
                              order=c["order"], id=c["id"], curve=curve,
                              meta={"technique": "litwinowicz"})
-
-    deferrable = True  # its render (the project's) may run beside: render_job
 
     def render_job(self, frame, seed):
         """The frame's render as a call (see :class:`~._stroke_video.StrokeVideo`)."""

@@ -115,6 +115,7 @@ from ..references import cite
 from ._paint_over_strokes import (MAX_DIFFERENCE, UNPAINTED, carry_strokes, change_map,
                                   clip_strokes, half_flow, half_image, hidden_strokes, is_ink,
                                   numbered, stroke_fit, stroke_samples, stroke_tests)
+from ._stroke_video import beside_safe
 from .temporal import frame_seed, register_temporal
 
 __all__ = ["PaintOver", "PaintOverParams", "change_map", "carry_strokes", "hidden_strokes",
@@ -182,6 +183,7 @@ class PaintOver:
         #: set by the driver: reset and step may return a future of the frame, rendered
         #: beside the next frame's work (:func:`~._pipeline.render_beside`)
         self.defer_render = False
+        self._deferrable = self._layered or beside_safe(technique)  # (render_beside)
         self._next_id = self._next_order = self._baseline = 0
 
     # ------------------------------------------------------------------ Hertzmann's layers
@@ -413,14 +415,13 @@ class PaintOver:
         import functools
 
         from ..strokes.render import render_strokes
-        from ._carried import beside_safe, render_technique
         from ._pipeline import render_beside
+        from ._stroke_video import render_technique
 
         job = functools.partial(render_strokes, live, self.params, seed=self.seed) \
             if self._layered else functools.partial(render_technique, self.technique,
                                                     self.params, live, frame, self.seed)
-        return render_beside(job, defer=self.defer_render and (
-            self._layered or beside_safe(self.technique)))
+        return render_beside(job, defer=self.defer_render and self._deferrable)
 
     def _finish_layers(self, rgb, live, new, canvas, bare, depicted, checked) -> np.ndarray:
         live = self._grow(live, new)
