@@ -30,6 +30,9 @@ Fidelity
     like an occluded one (at once, or fading out with fades); the hole it leaves is repainted
     by the births.  Comparing with the error at birth makes the test fair to every painter:
     a hatching line is far from the photo's colour from the start, a Hertzmann stroke close.
+    The gaps carried strokes open between them, too small to be holes, are filled each
+    frame with dabs of the frame's colour under every stroke (:meth:`CarriedPopulation.
+    _gap_dabs`): the bare canvas never shows.
 
 Cost
     Carrying must cost less than painting each frame anew (issue 9).  A fresh painting is
@@ -96,6 +99,8 @@ _KEEP_DEPTH = 2       # ... covered this many times over (as paint-over's keep_d
 _VISIBLE_SHARE = 0.5  # occlusion grace: occluded below this share of visible control points
 _LINE_SHARE = 0.25    # line births: a fresh line on need at more than this share of its points
 _REST = 5             # frames stale paint rests after a fresh painting showed it no better
+_BARE = 0.999         # gap dabs: half-size cells the living strokes cover less than this
+_DAB = 3.0            # ... a dab's radius (px): it covers a block of 4 x 4 pixels
 
 
 class CarriedPopulation:
@@ -182,6 +187,7 @@ class CarriedPopulation:
         self.err_ref = error_map(_half_image(frame), first.image, sigma=0.5 * _SIGMA)
         self.pending = np.zeros(first.alpha.shape, bool)
         self.resting = np.zeros(first.alpha.shape, np.float32)
+        self.gaps = None if self.ink else self._gap_dabs(frame, first.alpha)  # thinned out
 
     def _blurred(self, frame, sigma: float, xy) -> np.ndarray:
         """Colours ``(n, 3)`` at *xy* of the frame blurred by *sigma* (:func:`_fast_blur`,
@@ -349,6 +355,55 @@ class CarriedPopulation:
             self._births(frame, rng, fresh, _full_size(need, self.shape), xy,
                          self.cols["fade"] < 0)
         self._prune()
+        self.gaps = None if self.ink else self._gap_dabs(frame, now.alpha)
+
+    def _gap_dabs(self, frame, alpha: np.ndarray) -> StrokeSet | None:
+        """Dabs of the frame's colour (low-passed by ``_SIGMA``), one per block of 2 x 2
+        half-size cells with a cell the living carried strokes do not cover (less than
+        ``_BARE`` of it in *alpha*) or with a fading stroke on it, drawn under every stroke
+        of the frame (None: none).
+
+        A fresh painting covers its canvas; a carried one opens gaps between its strokes as
+        they drift apart and thin out, too small to count as holes (coverage halved, low-passed)
+        and refilled by no birth (a fresh stroke that close to living ones is not born).  The
+        canvas showed there: the first frame's mean colour in flat specks (Haeberli, moments),
+        Hertzmann's white canvas as white specks on a dark clip.  The dabs are made anew each
+        frame from the frame (not carried): they show only in the gaps, and a stroke fading
+        in or out (``hays-essa``) fades over the frame's colour, not over the bare canvas.
+        Big Buck Bunny at 640 x 272: 2.0 % of the carried Haeberli painting's pixels bare,
+        3.5 % of the moments painting's, before; 0.003 % and 0.001 % with them (gaps a pixel
+        wide the half-size coverage does not see).  The fidelity table of BENCHMARKS.md
+        gained with them: on carphone the carried Haeberli painting's stale share fell from
+        0.038 to 0.011 (per-frame 0.021), the occlusion clip's Hertzmann warping error under
+        ``hays-essa`` from 0.24 to 0.11 of per-frame's."""
+        bare = alpha < _BARE
+        # the half-size grid (half_size's scaling) reaches half a pixel short of the frame's
+        # bottom and right edges: its last cells may look covered over bare pixels
+        bare[-1, :] = bare[:, -1] = True
+        hh, hw = bare.shape
+        # a dab for each block of 2 x 2 cells (4 x 4 pixels) with one bare: a quarter of
+        # the dabs (each costs the render its area and its setup), hidden where covered
+        blocks = np.zeros(((hh + 1) // 2 * 2, (hw + 1) // 2 * 2), bool)
+        blocks[:hh, :hw] = bare
+        blocks = blocks.reshape(blocks.shape[0] // 2, 2, -1, 2).any(axis=(1, 3))
+        if self.fade_frames > 1:  # a stroke fading in or out shows what is under it
+            c = self.cols
+            fading = fade_factor(c["age"], c["fade"], self.fade_frames) < 1.0
+            if fading.any():
+                blocks |= _covered_blocks(self.base.select(fading), blocks.shape)
+        ys, xs = np.nonzero(blocks)
+        n = len(ys)
+        if not n:
+            return None
+        h, w = self.shape
+        # the block's centre on the frame (the inverse of half_size's scaling)
+        xy = np.stack([np.minimum((2 * xs + 0.5) * (w / hw), w - 1),
+                       np.minimum((2 * ys + 0.5) * (h / hh), h - 1)], axis=1).astype(np.float32)
+        return StrokeSet(xy, np.arange(n + 1), np.full(n, _DAB, np.float32),
+                         self._blurred(frame, _SIGMA, xy), 1.0, shape=self.shape,
+                         order=np.full(n, self.base.order.min(initial=0.0) - 1.0),
+                         id=self.next_id + np.arange(n), curve="polyline",
+                         background=self.base.background, meta=self.base.meta)
 
     def _prune(self) -> None:
         """Strokes covered twice over everywhere by later ones show nowhere: dropped
@@ -440,7 +495,8 @@ class CarriedPopulation:
 
     def current(self) -> StrokeSet:
         f = fade_factor(self.cols["age"], self.cols["fade"], self.fade_frames)
-        return self.base.replace(opacity=self.base.opacity * f)
+        s = self.base.replace(opacity=self.base.opacity * f)
+        return s if self.gaps is None else StrokeSet.concatenate([self.gaps, s])
 
     def centres(self):
         alive = self.cols["fade"] < 0
@@ -468,6 +524,7 @@ class CarriedPopulation:
         self.err_ref, self.alpha_ref = np.array(d["err_ref"]), np.array(d["alpha_ref"])
         self.pending, self.pruned = np.array(d["pending"], bool), int(d["pruned"])
         self.resting = np.array(d.get("resting", np.zeros(self.pending.shape)), np.float32)
+        self.gaps = None  # made by the next advance, before its frame is rendered
 
 
 def _appeared(valid: np.ndarray) -> np.ndarray:
@@ -491,6 +548,36 @@ def _appeared(valid: np.ndarray) -> np.ndarray:
 
     return cv2.morphologyEx((~valid).astype(np.uint8), cv2.MORPH_OPEN,
                             np.ones((3, 3), np.uint8)).astype(bool)
+
+
+def _covered_blocks(s: StrokeSet, shape) -> np.ndarray:
+    """The blocks of 4 x 4 pixels (a grid of *shape*) strokes *s* may paint: those of points
+    along each stroke's control polygon, a radius apart, grown by the radius and a block (a
+    stroke's paint lies within its radius of its curve, and a B-spline near its control
+    polygon).  Rasterizing them cost as much again for a third of Hertzmann's strokes
+    (fading under ``hays-essa``), the curves more than their area."""
+    import cv2
+
+    pts = s.points.astype(np.float64)
+    per_point = np.repeat(s.radius.astype(np.float64), np.diff(s.offsets))
+    last = np.zeros(len(pts), bool)
+    last[s.offsets[1:] - 1] = True
+    a = np.flatnonzero(~last)  # segments a -> a + 1
+    length = np.hypot(*(pts[a + 1] - pts[a]).T)
+    steps = np.maximum(np.ceil(length / per_point[a]), 1).astype(np.int64)
+    seg = np.repeat(a, steps)
+    t = (np.arange(len(seg)) - np.repeat(np.cumsum(steps) - steps, steps)) / np.repeat(steps, steps)
+    xy = np.concatenate([pts[seg] + t[:, None] * (pts[seg + 1] - pts[seg]), pts[last]])
+    radius = np.concatenate([per_point[seg], per_point[last]])
+    out = np.zeros(shape, bool)
+    by, bx = (np.clip(np.floor((xy[:, ::-1] + 1.0) / 4.0), 0, np.array(shape) - 1)
+              .astype(np.int64).T)
+    grow = np.ceil(radius / 4.0).astype(np.int64) + 1
+    for g in np.unique(grow).tolist():
+        m = np.zeros(shape, np.uint8)
+        m[by[grow == g], bx[grow == g]] = 1
+        out |= cv2.dilate(m, np.ones((2 * g + 1, 2 * g + 1), np.uint8)).astype(bool)
+    return out
 
 
 def _half_image(img: np.ndarray) -> np.ndarray:
