@@ -293,7 +293,7 @@ class StrokeSet:
         f = {k: np.concatenate([getattr(s, k) for s in sets]) for k in _FIELDS[2:]}
         if renumber:
             f["id"] = np.arange(len(counts), dtype=np.int64)
-        elif np.unique(f["id"]).size != f["id"].size:
+        elif f["id"].size and not _distinct(f["id"]):  # (ids of StrokeSets: non-negative)
             raise ParameterError("concatenated StrokeSets share stroke ids; pass renumber=True")
         return first._trusted(pts, np.concatenate([[0], np.cumsum(counts)]).astype(np.int64), f)
 
