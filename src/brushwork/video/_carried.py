@@ -193,7 +193,7 @@ class CarriedPopulation:
         """Colours ``(n, 3)`` at *xy* of the frame blurred by *sigma* (:func:`_fast_blur`,
         made once per frame and sigma: :meth:`start` and :meth:`advance` empty the cache):
         recolouring, the drift test and the births all sample the same blurs."""
-        key = float(sigma)
+        key = max(float(sigma), 0.5)  # underpainting blurs by half a pixel at least
         if key not in self._blurs:
             self._blurs[key] = _fast_blur(frame, key)
         return _sample_blur(self._blurs[key], xy)

@@ -500,8 +500,9 @@ def underpainting(frame: np.ndarray, sigma: float) -> np.ndarray:
     """The frame blurred by *sigma* pixels: the canvas strokes are painted on."""
     import cv2
 
-    return np.clip(cv2.GaussianBlur(frame, (0, 0), max(float(sigma), 0.5),
-                                    borderType=cv2.BORDER_REPLICATE), 0.0, 1.0)
+    out = cv2.GaussianBlur(frame, (0, 0), max(float(sigma), 0.5),
+                           borderType=cv2.BORDER_REPLICATE)
+    return np.clip(out, 0.0, 1.0, out=out)
 
 
 def fresh_keys(rng, m: int, lo: float, hi: float) -> np.ndarray:
