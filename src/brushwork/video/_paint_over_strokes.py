@@ -111,6 +111,7 @@ def move_points(motion, points) -> tuple[np.ndarray, np.ndarray]:
 
 _CODE_MULT = np.uint64(0x9E3779B97)  # odd: i -> i * mult mod 2^36 is a bijection
 _CODE_MASK = np.uint64((1 << 36) - 1)   # 12 bits in each of R, G, B
+_CODE_INVERSE = np.uint64(pow(int(_CODE_MULT), -1, 1 << 36))  # code -> i, mod 2^36
 
 
 def _top_strokes(strokes) -> np.ndarray:
@@ -129,13 +130,13 @@ def _top_strokes(strokes) -> np.ndarray:
                            radius=np.maximum(strokes.radius, 1.0))
     img = rasterize(flat, RenderParams(brush_texture=False), canvas=0.0).image
     d = np.rint(img.reshape(-1, 3).astype(np.float64) * 4095.0).astype(np.uint64)
-    seen = np.unique(d[:, 0] | d[:, 1] << np.uint64(12) | d[:, 2] << np.uint64(24))
-    order = np.argsort(code)
-    at = np.minimum(np.searchsorted(code[order], seen), n - 1)
-    hit = code[order][at] == seen
-    top = np.zeros(n, bool)
-    top[order[at[hit]]] = True
-    return top
+    seen = d[:, 0] | d[:, 1] << np.uint64(12) | d[:, 2] << np.uint64(24)
+    # the stroke (i + 1) whose code a pixel shows, by the multiplier's inverse: exactly the
+    # codes that equal a stroke's (a lookup of the pixels' distinct codes cost a sort)
+    i = (seen * _CODE_INVERSE) & _CODE_MASK
+    top = np.zeros(n + 1, bool)
+    top[i[i <= np.uint64(n)]] = True
+    return top[1:]
 
 
 def hidden_strokes(strokes, depth: int = 2) -> np.ndarray:
