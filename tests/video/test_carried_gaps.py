@@ -58,3 +58,29 @@ def test_no_white_canvas_shows_through_a_dark_carried_hertzmann(method):
     # now a pixel or two on a few frames (the half-size coverage map cannot see every
     # gap a pixel wide), none on most
     assert white.max() < 5e-4 and np.median(white) == 0, white
+
+
+@pytest.mark.parametrize("curve", ["polyline", "bspline"])
+def test_the_blocks_marked_under_strokes_hold_all_their_paint(curve):
+    """mark_stroke_blocks (the dabs under fading strokes): every pixel a chosen stroke
+    paints lies in a marked block (blocks of 4 x 4 pixels, pixel x in block (x + 1) // 4),
+    and a stroke not chosen marks nothing."""
+    from brushwork.strokes.model import StrokeSet
+    from brushwork.video._stroke_video_kernels import mark_stroke_blocks
+
+    rng = np.random.default_rng(3)
+    h, w = 90, 130
+    paths = [np.cumsum(rng.normal(0, 6, (int(rng.integers(1, 9)), 2)), axis=0) + (65, 45)
+             for _ in range(40)]
+    s = StrokeSet.from_lists(paths, radius=rng.uniform(0.5, 9, 40), color=(0.5, 0.5, 0.5),
+                             shape=(h, w), curve=curve)
+    chosen = rng.random(40) < 0.5
+    blocks = np.zeros((-(-(h + 1) // 4), -(-(w + 1) // 4)), bool)
+    mark_stroke_blocks(s.points, s.offsets, s.radius, chosen, 4.0, blocks)
+    paint = rasterize(s.select(chosen), brush_texture=False, alpha=True).alpha > 0
+    ys, xs = np.nonzero(paint)
+    assert blocks[(ys + 1) // 4, (xs + 1) // 4].all()
+    assert blocks.mean() < 0.9  # not everything
+    none = np.zeros_like(blocks)
+    mark_stroke_blocks(s.points, s.offsets, s.radius, np.zeros(40, bool), 4.0, none)
+    assert not none.any()

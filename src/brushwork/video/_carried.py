@@ -84,6 +84,7 @@ from ..image import check_image, to_rgb
 from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
 from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
+from ._stroke_video_kernels import mark_stroke_blocks
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
                             beside_safe, carry_strokes, fade_factor, flat_half_raster,
                             fresh_keys, half_size, join_columns, median_spacing, near_points,
@@ -386,11 +387,17 @@ class CarriedPopulation:
         blocks = np.zeros(((hh + 1) // 2 * 2, (hw + 1) // 2 * 2), bool)
         blocks[:hh, :hw] = bare
         blocks = blocks.reshape(blocks.shape[0] // 2, 2, -1, 2).any(axis=(1, 3))
-        if self.fade_frames > 1:  # a stroke fading in or out shows what is under it
+        if self.fade_frames > 1:
+            # a stroke fading in or out shows what is under it: those fading in, and those
+            # that began to fade out after *alpha* was made (the others are not in it: where
+            # they lie alone, the cells are bare already); their blocks are marked along
+            # their control polygons (rasterized, they cost as much again: curves, not area)
             c = self.cols
-            fading = fade_factor(c["age"], c["fade"], self.fade_frames) < 1.0
+            fading = ((c["fade"] < 0) & (c["age"] + 1 < self.fade_frames)) | \
+                (c["fade"] == self.fade_frames - 1)
             if fading.any():
-                blocks |= _covered_blocks(self.base.select(fading), blocks.shape)
+                b = self.base
+                mark_stroke_blocks(b.points, b.offsets, b.radius, fading, 4.0, blocks)
         ys, xs = np.nonzero(blocks)
         n = len(ys)
         if not n:
@@ -548,36 +555,6 @@ def _appeared(valid: np.ndarray) -> np.ndarray:
 
     return cv2.morphologyEx((~valid).astype(np.uint8), cv2.MORPH_OPEN,
                             np.ones((3, 3), np.uint8)).astype(bool)
-
-
-def _covered_blocks(s: StrokeSet, shape) -> np.ndarray:
-    """The blocks of 4 x 4 pixels (a grid of *shape*) strokes *s* may paint: those of points
-    along each stroke's control polygon, a radius apart, grown by the radius and a block (a
-    stroke's paint lies within its radius of its curve, and a B-spline near its control
-    polygon).  Rasterizing them cost as much again for a third of Hertzmann's strokes
-    (fading under ``hays-essa``), the curves more than their area."""
-    import cv2
-
-    pts = s.points.astype(np.float64)
-    per_point = np.repeat(s.radius.astype(np.float64), np.diff(s.offsets))
-    last = np.zeros(len(pts), bool)
-    last[s.offsets[1:] - 1] = True
-    a = np.flatnonzero(~last)  # segments a -> a + 1
-    length = np.hypot(*(pts[a + 1] - pts[a]).T)
-    steps = np.maximum(np.ceil(length / per_point[a]), 1).astype(np.int64)
-    seg = np.repeat(a, steps)
-    t = (np.arange(len(seg)) - np.repeat(np.cumsum(steps) - steps, steps)) / np.repeat(steps, steps)
-    xy = np.concatenate([pts[seg] + t[:, None] * (pts[seg + 1] - pts[seg]), pts[last]])
-    radius = np.concatenate([per_point[seg], per_point[last]])
-    out = np.zeros(shape, bool)
-    by, bx = (np.clip(np.floor((xy[:, ::-1] + 1.0) / 4.0), 0, np.array(shape) - 1)
-              .astype(np.int64).T)
-    grow = np.ceil(radius / 4.0).astype(np.int64) + 1
-    for g in np.unique(grow).tolist():
-        m = np.zeros(shape, np.uint8)
-        m[by[grow == g], bx[grow == g]] = 1
-        out |= cv2.dilate(m, np.ones((2 * g + 1, 2 * g + 1), np.uint8)).astype(bool)
-    return out
 
 
 def _half_image(img: np.ndarray) -> np.ndarray:

@@ -5,6 +5,8 @@
   (points visited in their random order) and the births' distance tests on them
   (:class:`~._stroke_video.PointGrid`).
 - :func:`merge_boxes`: the overlapping boxes of :func:`~._stroke_video.paint_boxes` merged.
+- :func:`mark_stroke_blocks`: the blocks of a grid that strokes may paint (the gap dabs of
+  :meth:`~._carried.CarriedPopulation._gap_dabs` under fading strokes).
 
 Nothing here checks its arguments.
 """
@@ -122,3 +124,39 @@ def merge_boxes(boxes, cost):
                 m += 1
         n = m
     return n
+
+
+@kernel
+def _mark_square(out, by, bx, g):
+    """Set the blocks of *out* within *g* of block ``(by, bx)`` (clipped to the grid)."""
+    gh, gw = out.shape
+    for y in range(max(by - g, 0), min(by + g + 1, gh)):
+        for x in range(max(bx - g, 0), min(bx + g + 1, gw)):
+            out[y, x] = True
+
+
+@kernel
+def mark_stroke_blocks(points, offsets, radius, chosen, block, out):
+    """Mark in *out* (a grid of blocks of *block* pixels) the blocks the *chosen* strokes may
+    paint: each stroke's points along its control polygon, a radius apart (and its last
+    point), the blocks within ``ceil(radius / block) + 1`` of theirs."""
+    gh, gw = out.shape
+    for i in range(chosen.shape[0]):
+        if not chosen[i]:
+            continue
+        r = np.float64(radius[i])
+        g = int(np.ceil(r / block)) + 1
+        a, b = offsets[i], offsets[i + 1]
+        for k in range(a, b):
+            x0, y0 = np.float64(points[k, 0]), np.float64(points[k, 1])
+            if k == b - 1:
+                steps, dx, dy = 1, 0.0, 0.0
+            else:
+                dx = np.float64(points[k + 1, 0]) - x0
+                dy = np.float64(points[k + 1, 1]) - y0
+                steps = max(int(np.ceil(np.hypot(dx, dy) / r)), 1)
+            for s in range(steps):
+                t = s / steps
+                bx = min(max(int(np.floor((x0 + t * dx + 1.0) / block)), 0), gw - 1)
+                by = min(max(int(np.floor((y0 + t * dy + 1.0) / block)), 0), gh - 1)
+                _mark_square(out, by, bx, g)
