@@ -35,15 +35,17 @@ def painted(technique, method, frames, **params):
     out, bare = [s.reset(frames[0])], []
     for f, m in zip(frames[1:], motions[1:]):
         out.append(s.step(f, m))
-        cover = rasterize(s.strokes(), brush_texture=False, alpha=True).alpha
+        shown = s.shown if method == "paint-over" else s.strokes()
+        cover = rasterize(shown, brush_texture=False, alpha=True).alpha
         bare.append(float((cover < 0.5).mean()))
     return out, bare
 
 
-@pytest.mark.parametrize("method", ["hays-essa", "litwinowicz"])
+@pytest.mark.parametrize("method", ["hays-essa", "litwinowicz", "paint-over"])
 @pytest.mark.parametrize("technique", ["haeberli", "moments"])
 def test_a_carried_painting_leaves_no_canvas_bare(technique, method):
-    # before the gap dabs: 1-4 % of the canvas bare from the second frame on
+    # before the gap dabs: 1-4 % of the canvas bare from the second frame on (paint-over:
+    # 0.2-0.7 %)
     _, bare = painted(technique, method, bunny())
     assert max(bare) < 0.002, bare
 

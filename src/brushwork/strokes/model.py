@@ -70,10 +70,13 @@ def _distinct(ids: np.ndarray) -> bool:
     """Whether the non-negative integers *ids* are all different: counted by ``bincount``
     where they are not much larger than their number (the ids of carried and repainted
     strokes: 0.2 ms for 60 000, where ``np.unique`` took 25 ms, on every StrokeSet the
-    stroke video methods make of them), else sorted."""
-    if int(ids.max()) <= 8 * ids.size + 4096:
+    stroke video methods make of them), the larger ones sorted."""
+    limit = 8 * ids.size + 4096
+    if int(ids.max()) <= limit:
         return int(np.bincount(ids).max()) <= 1
-    return bool((np.diff(np.sort(ids)) > 0).all())
+    small = ids <= limit  # counted; the large ones (video's gap dabs, 2^40 on) sorted
+    return int(np.bincount(ids[small]).max(initial=0)) <= 1 and \
+        bool((np.diff(np.sort(ids[~small])) > 0).all())
 
 
 def _per_stroke(name: str, value, n: int, dtype, width: int | None = None) -> np.ndarray:

@@ -31,8 +31,8 @@ Fidelity
     by the births.  Comparing with the error at birth makes the test fair to every painter:
     a hatching line is far from the photo's colour from the start, a Hertzmann stroke close.
     The gaps carried strokes open between them, too small to be holes, are filled each
-    frame with dabs of the frame's colour under every stroke (:meth:`CarriedPopulation.
-    _gap_dabs`): the bare canvas never shows.
+    frame with dabs of the frame's colour under every stroke (:func:`~._stroke_video.
+    gap_dabs`): the bare canvas never shows.
 
 Cost
     Carrying must cost less than painting each frame anew (issue 9).  A fresh painting is
@@ -84,11 +84,10 @@ from ..image import check_image, to_rgb
 from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
 from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
-from ._stroke_video_kernels import mark_stroke_blocks
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
                             beside_safe, carry_strokes, fade_factor, flat_half_raster,
-                            fresh_keys, half_size, join_columns, median_spacing, near_points,
-                            pack_strokes, paint_boxes, path_errors, path_lengths,
+                            fresh_keys, gap_dabs, half_size, join_columns, median_spacing,
+                            near_points, pack_strokes, paint_boxes, path_errors, path_lengths,
                             render_technique, sample_colors, share_on, take_columns, thin_out,
                             underpainting, unpack_strokes, without_specks)
 
@@ -100,8 +99,6 @@ _KEEP_DEPTH = 2       # ... covered this many times over (as paint-over's keep_d
 _VISIBLE_SHARE = 0.5  # occlusion grace: occluded below this share of visible control points
 _LINE_SHARE = 0.25    # line births: a fresh line on need at more than this share of its points
 _REST = 5             # frames stale paint rests after a fresh painting showed it no better
-_BARE = 0.999         # gap dabs: half-size cells the living strokes cover less than this
-_DAB = 3.0            # ... a dab's radius (px): it covers a block of 4 x 4 pixels
 
 
 class CarriedPopulation:
@@ -359,58 +356,21 @@ class CarriedPopulation:
         self.gaps = None if self.ink else self._gap_dabs(frame, now.alpha)
 
     def _gap_dabs(self, frame, alpha: np.ndarray) -> StrokeSet | None:
-        """Dabs of the frame's colour (low-passed by ``_SIGMA``), one per block of 2 x 2
-        half-size cells with a cell the living carried strokes do not cover (less than
-        ``_BARE`` of it in *alpha*) or with a fading stroke on it, drawn under every stroke
-        of the frame (None: none).
-
-        A fresh painting covers its canvas; a carried one opens gaps between its strokes as
-        they drift apart and thin out, too small to count as holes (coverage halved, low-passed)
-        and refilled by no birth (a fresh stroke that close to living ones is not born).  The
-        canvas showed there: the first frame's mean colour in flat specks (Haeberli, moments),
-        Hertzmann's white canvas as white specks on a dark clip.  The dabs are made anew each
-        frame from the frame (not carried): they show only in the gaps, and a stroke fading
-        in or out (``hays-essa``) fades over the frame's colour, not over the bare canvas.
-        Big Buck Bunny at 640 x 272: 2.0 % of the carried Haeberli painting's pixels bare,
-        3.5 % of the moments painting's, before; 0.003 % and 0.001 % with them (gaps a pixel
-        wide the half-size coverage does not see).  The fidelity table of BENCHMARKS.md
-        gained with them: on carphone the carried Haeberli painting's stale share fell from
-        0.038 to 0.011 (per-frame 0.021), the occlusion clip's Hertzmann warping error under
-        ``hays-essa`` from 0.24 to 0.11 of per-frame's."""
-        bare = alpha < _BARE
-        # the half-size grid (half_size's scaling) reaches half a pixel short of the frame's
-        # bottom and right edges: its last cells may look covered over bare pixels
-        bare[-1, :] = bare[:, -1] = True
-        hh, hw = bare.shape
-        # a dab for each block of 2 x 2 cells (4 x 4 pixels) with one bare: a quarter of
-        # the dabs (each costs the render its area and its setup), hidden where covered
-        blocks = np.zeros(((hh + 1) // 2 * 2, (hw + 1) // 2 * 2), bool)
-        blocks[:hh, :hw] = bare
-        blocks = blocks.reshape(blocks.shape[0] // 2, 2, -1, 2).any(axis=(1, 3))
+        """:func:`~._stroke_video.gap_dabs` of the carried painting (*alpha*: the living
+        strokes' coverage on the half-size grid), with the frame low-passed by ``_SIGMA``.
+        A stroke fading in or out shows what is under it too (``hays-essa``): those fading
+        in, and those that began to fade out after *alpha* was made (the others are not in
+        it: where they lie alone, the cells are bare already), fade over the frame's colour,
+        not over the bare canvas.  The fidelity table of BENCHMARKS.md gained with them: on
+        carphone the carried Haeberli painting's stale share fell from 0.038 to 0.011
+        (per-frame 0.021), the occlusion clip's Hertzmann warping error under ``hays-essa``
+        from 0.24 to 0.11 of per-frame's."""
+        fading = None
         if self.fade_frames > 1:
-            # a stroke fading in or out shows what is under it: those fading in, and those
-            # that began to fade out after *alpha* was made (the others are not in it: where
-            # they lie alone, the cells are bare already); their blocks are marked along
-            # their control polygons (rasterized, they cost as much again: curves, not area)
             c = self.cols
             fading = ((c["fade"] < 0) & (c["age"] + 1 < self.fade_frames)) | \
                 (c["fade"] == self.fade_frames - 1)
-            if fading.any():
-                b = self.base
-                mark_stroke_blocks(b.points, b.offsets, b.radius, fading, 4.0, blocks)
-        ys, xs = np.nonzero(blocks)
-        n = len(ys)
-        if not n:
-            return None
-        h, w = self.shape
-        # the block's centre on the frame (the inverse of half_size's scaling)
-        xy = np.stack([np.minimum((2 * xs + 0.5) * (w / hw), w - 1),
-                       np.minimum((2 * ys + 0.5) * (h / hh), h - 1)], axis=1).astype(np.float32)
-        return StrokeSet(xy, np.arange(n + 1), np.full(n, _DAB, np.float32),
-                         self._blurred(frame, _SIGMA, xy), 1.0, shape=self.shape,
-                         order=np.full(n, self.base.order.min(initial=0.0) - 1.0),
-                         id=self.next_id + np.arange(n), curve="polyline",
-                         background=self.base.background, meta=self.base.meta)
+        return gap_dabs(self.base, alpha, lambda xy: self._blurred(frame, _SIGMA, xy), fading)
 
     def _prune(self) -> None:
         """Strokes covered twice over everywhere by later ones show nowhere: dropped

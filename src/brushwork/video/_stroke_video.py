@@ -9,6 +9,8 @@ General functions (any :class:`~brushwork.strokes.StrokeSet`, any :class:`Motion
 - :func:`thin_out` (death: anchors closer than a distance, tested in random order) and
   :func:`fill_in` (birth: Delaunay triangulation of the anchors and the frame corners, new
   anchors at the centroids of triangles larger than an area) keep the density even;
+- :func:`gap_dabs`: dabs of the frame's colour under a carried painting where its canvas
+  would show between the strokes;
 - :func:`underpainting`, :func:`fresh_keys`, :func:`rng_state` / :func:`rng_from_state`,
   :func:`pack_strokes` / :func:`unpack_strokes` (exact state for resume).
 
@@ -55,7 +57,7 @@ __all__ = ["StrokeMotionParams", "StrokeVideo", "anchors", "carry_strokes", "sam
            "thin_out", "fill_in", "PointGrid", "near_points", "big_triangles", "Triangulation",
            "underpainting",
            "fresh_keys", "rng_state", "rng_from_state", "pack_strokes", "unpack_strokes",
-           "median_spacing", "take_columns", "flat_half_raster", "join_columns",
+           "median_spacing", "take_columns", "flat_half_raster", "join_columns", "gap_dabs",
            "without_specks", "boxes_with_specks", "BOX_COST", "beside_safe",
            "render_technique"]
 
@@ -243,6 +245,59 @@ def without_specks(mask: np.ndarray, size: int = 2) -> np.ndarray:
 
     return cv2.morphologyEx(mask.astype(np.uint8), cv2.MORPH_OPEN,
                             np.ones((size, size), np.uint8)).astype(bool)
+
+
+_BARE = 0.999  # gap dabs: half-size cells the strokes cover less than this
+_DAB = 3.0     # ... a dab's radius (px): it covers a block of 4 x 4 pixels
+_DAB_IDS = 1 << 40  # ... a dab's id: this plus its block's number (no painter's reaches it)
+
+
+def gap_dabs(strokes: StrokeSet, alpha: np.ndarray, colors_at,
+             fading=None) -> StrokeSet | None:
+    """Dabs to draw under every stroke of a carried painting *strokes*, where its canvas
+    would show: one per block of 2 x 2 cells of the half-size grid (4 x 4 pixels) with a cell
+    the strokes do not cover (less than ``_BARE`` of it in *alpha*, their coverage there,
+    :func:`flat_half_raster`) or with one of the *fading* strokes (a mask, or None) on it,
+    coloured ``colors_at(xy)`` (the frame low-passed, at the dabs' centres ``(n, 2)``) and
+    painted before every stroke (None: no dab).  A dab's id is its block's (``_DAB_IDS`` +
+    its number): where nothing moves, the same dabs with the same bristle texture.
+
+    A fresh painting covers its canvas; a carried one opens gaps between its strokes as
+    they drift apart and thin out, too small to count as holes (coverage halved,
+    low-passed) and refilled by no birth (a fresh stroke that close to living ones is not
+    born).  The canvas showed there: the first frame's mean colour in flat specks
+    (Haeberli, moments), Hertzmann's white canvas as white specks on a dark clip.  The dabs
+    are made anew each frame from the frame (not carried): they show only in the gaps.  Big
+    Buck Bunny at 640 x 272: 2.0 % of the carried Haeberli painting's pixels bare, 3.5 % of
+    the moments painting's, before; 0.003 % and 0.001 % with them (gaps a pixel wide the
+    half-size coverage does not see).  A dab a block and not a cell: a quarter of the dabs
+    (each costs the render its area and its setup), hidden where covered.  The *fading*
+    strokes' blocks are marked along their control polygons (rasterized, they cost as much
+    again: curves, not area)."""
+    from ._stroke_video_kernels import mark_stroke_blocks
+
+    bare = alpha < _BARE
+    # the half-size grid (half_size's scaling) reaches half a pixel short of the frame's
+    # bottom and right edges: its last cells may look covered over bare pixels
+    bare[-1, :] = bare[:, -1] = True
+    hh, hw = bare.shape
+    blocks = np.zeros(((hh + 1) // 2 * 2, (hw + 1) // 2 * 2), bool)
+    blocks[:hh, :hw] = bare
+    blocks = blocks.reshape(blocks.shape[0] // 2, 2, -1, 2).any(axis=(1, 3))
+    if fading is not None and fading.any():
+        mark_stroke_blocks(strokes.points, strokes.offsets, strokes.radius, fading, 4.0, blocks)
+    ys, xs = np.nonzero(blocks)
+    n = len(ys)
+    if not n:
+        return None
+    h, w = strokes.shape
+    # the block's centre on the frame (the inverse of half_size's scaling)
+    xy = np.stack([np.minimum((2 * xs + 0.5) * (w / hw), w - 1),
+                   np.minimum((2 * ys + 0.5) * (h / hh), h - 1)], axis=1).astype(np.float32)
+    return StrokeSet(xy, np.arange(n + 1), np.full(n, _DAB, np.float32), colors_at(xy), 1.0,
+                     shape=strokes.shape, order=np.full(n, strokes.order.min(initial=0.0) - 1.0),
+                     id=_DAB_IDS + ys * blocks.shape[1] + xs, curve="polyline",
+                     background=strokes.background, meta=strokes.meta)
 
 
 def half_size(s: StrokeSet, thin: bool = False) -> StrokeSet:

@@ -115,12 +115,23 @@ from ..references import cite
 from ._paint_over_strokes import (MAX_DIFFERENCE, UNPAINTED, carry_strokes, change_map,
                                   clip_strokes, half_flow, half_image, hidden_strokes, is_ink,
                                   numbered, stroke_fit, stroke_samples, stroke_tests)
-from ._stroke_video import beside_safe
+from ._stroke_video import beside_safe, gap_dabs, sample_colors
 from .temporal import frame_seed, register_temporal
 
 __all__ = ["PaintOver", "PaintOverParams", "change_map", "carry_strokes", "hidden_strokes",
            "MAX_DIFFERENCE", "UNPAINTED"]
 
+
+
+def _colors_of(half: np.ndarray, shape):
+    """``colors_at(xy)`` of :func:`~._stroke_video.gap_dabs`: the frame's colours at
+    full-size points, from its half-size picture *half* low-passed by a pixel there (2 px
+    of the frame, as the carried population's dabs)."""
+    import cv2
+
+    soft = cv2.GaussianBlur(half, (0, 0), 1.0, borderType=cv2.BORDER_REPLICATE)
+    scale = np.array([half.shape[1] / shape[1], half.shape[0] / shape[0]], np.float32)
+    return lambda xy: np.clip(sample_colors(soft, (xy + 0.5) * scale - 0.5), 0.0, 1.0)
 
 
 def _sigma(ink: bool) -> float:
@@ -176,6 +187,7 @@ class PaintOver:
         self._layered = isinstance(params, HertzmannParams)
         self._ink = False  # every stroke in one ink (line art): set by the first painting
         self.strokes = None   # the painting: a StrokeSet
+        self.shown = None     # the strokes of the last frame as rendered (gap dabs and all)
         self.depicted = None  # S: what the painting depicts (generic painters: half size)
         self.err_ref = None   # generic painters: the painting's error where it was painted
         self.alpha_ref = None  # ... and its coverage (both half size, carried by the flow)
@@ -418,6 +430,7 @@ class PaintOver:
         from ._pipeline import render_beside
         from ._stroke_video import render_technique
 
+        self.shown = live
         job = functools.partial(render_strokes, live, self.params, seed=self.seed) \
             if self._layered else functools.partial(render_technique, self.technique,
                                                     self.params, live, frame, self.seed)
@@ -457,8 +470,10 @@ class PaintOver:
 
     def _finish_generic(self, rgb, live, new, now, half, depicted, refs,
                         region=None) -> np.ndarray:
-        """The generic painters' set, S, the error and coverage references, the frame."""
+        """The generic painters' set, S, the error and coverage references, the frame (with
+        :func:`~._stroke_video.gap_dabs` under it: the carried strokes' gaps)."""
         from ..fields.colour_difference import error_map
+        from ..strokes.model import StrokeSet
         from ..strokes.render import rasterize
         from ._stroke_video import half_size
 
@@ -475,9 +490,12 @@ class PaintOver:
             flat = type(top)(top.image, 1.0 - (1.0 - now.alpha) * (1.0 - top.alpha), None)
         else:
             flat, covered = now, np.zeros(now.alpha.shape, bool)
+        cover = flat.alpha  # of the set shown, for its gap dabs
         if len(live) > self.options.prune_growth * self._baseline or not self._baseline:
-            live, _ = self._prune(live, flat.alpha < 0.5)
+            live, pruned = self._prune(live, flat.alpha < 0.5)
             self._baseline = max(len(live), 1)
+            if pruned and not self._ink:  # buried strokes' edges are gone: a static shot
+                cover = self._raster(live).alpha  # keeps the same dabs next frame
         err = error_map(half, flat.image, sigma=_sigma(self._ink))
         if refs is None:
             self.err_ref, self.depicted, self.alpha_ref = err, half, flat.alpha
@@ -487,7 +505,8 @@ class PaintOver:
             self.alpha_ref = np.where(covered, flat.alpha, refs[1]).astype(np.float32)
         self.strokes = live
         self.index += 1
-        return self._render(live, rgb)
+        gaps = None if self._ink else gap_dabs(live, cover, _colors_of(half, rgb.shape))
+        return self._render(live if gaps is None else StrokeSet.concatenate([gaps, live]), rgb)
 
     # ------------------------------------------------------------------ protocol
     def reset(self, frame) -> np.ndarray:
