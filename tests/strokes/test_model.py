@@ -81,6 +81,19 @@ def test_duplicate_ids_refused_in_any_order(big):
         StrokeSet.from_lists(pts, 1, (0, 0, 0), shape=(8, 8), id=[big + k for k in (4, 0, 3, 0, 2)])
 
 
+@pytest.mark.parametrize("ids, ok", [([4, 0, 2**40 + 3, 1, 2**40], True),   # both ranges
+                                      ([4, 0, 2**40 + 3, 0, 2**40], False),  # among the small
+                                      ([4, 0, 2**40, 1, 2**40], False)])     # among the large
+def test_duplicate_ids_refused_when_small_and_large_ids_mix(ids, ok):
+    # the gap dabs of video (ids from 2^40) joined to a painting's strokes (ids from 0)
+    pts = [[(i, i)] for i in range(5)]
+    if ok:
+        assert len(StrokeSet.from_lists(pts, 1, (0, 0, 0), shape=(8, 8), id=ids)) == 5
+    else:
+        with pytest.raises(ParameterError, match="unique"):
+            StrokeSet.from_lists(pts, 1, (0, 0, 0), shape=(8, 8), id=ids)
+
+
 def test_append_continues_ids_and_order():
     s = StrokeSet.from_lists([[(0, 0)], [(1, 1)]], 1, (0, 0, 0), shape=(4, 4), id=[5, 9], order=[2.0, 7.0])
     t = s.append([[(2, 2), (3, 3)]], 2, (1, 0, 0), 0.5, curve="polyline")
