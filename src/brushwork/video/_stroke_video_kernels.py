@@ -6,7 +6,7 @@
   (:class:`~._stroke_video.PointGrid`).
 - :func:`merge_boxes`: the overlapping boxes of :func:`~._stroke_video.paint_boxes` merged.
 - :func:`mark_stroke_blocks`: the blocks of a grid that strokes may paint (the gap dabs of
-  :meth:`~._carried.CarriedPopulation._gap_dabs` under fading strokes).
+  :func:`~._stroke_video.gap_dabs` under fading strokes).
 
 Nothing here checks its arguments.
 """

@@ -126,12 +126,16 @@ __all__ = ["PaintOver", "PaintOverParams", "change_map", "carry_strokes", "hidde
 def _colors_of(half: np.ndarray, shape):
     """``colors_at(xy)`` of :func:`~._stroke_video.gap_dabs`: the frame's colours at
     full-size points, from its half-size picture *half* low-passed by a pixel there (2 px
-    of the frame, as the carried population's dabs)."""
-    import cv2
-
-    soft = cv2.GaussianBlur(half, (0, 0), 1.0, borderType=cv2.BORDER_REPLICATE)
+    of the frame, as the carried population's dabs); blurred only when a dab asks."""
     scale = np.array([half.shape[1] / shape[1], half.shape[0] / shape[0]], np.float32)
-    return lambda xy: np.clip(sample_colors(soft, (xy + 0.5) * scale - 0.5), 0.0, 1.0)
+
+    def colors_at(xy):
+        import cv2
+
+        soft = cv2.GaussianBlur(half, (0, 0), 1.0, borderType=cv2.BORDER_REPLICATE)
+        return np.clip(sample_colors(soft, (xy + 0.5) * scale - 0.5), 0.0, 1.0)
+
+    return colors_at
 
 
 def _sigma(ink: bool) -> float:
