@@ -152,3 +152,60 @@ def test_image_techniques_document_their_parameters_once():
         doc = tech.fn.__doc__ or ""
         assert "    Parameters\n    ----------" in doc and "    Returns\n    -------" in doc, tech.name
         assert doc.index("Parameters") < doc.index("Returns") < doc.index("References"), tech.name
+
+
+_PAINT_BESIDE = """
+import sys, threading
+import numpy as np
+from skimage import data
+import brushwork
+from brushwork.jit import serial_kernels
+from brushwork.registry import get_technique
+from brushwork.strokes import StrokeSet, render_strokes
+
+tech = get_technique(sys.argv[1])
+img = np.ascontiguousarray(data.astronaut()[60:156, 180:300] / 255.0, dtype=np.float32)
+rng = np.random.default_rng(0)
+busy = StrokeSet(rng.uniform(0, 200, (4000, 2)).astype(np.float32), np.arange(0, 4001, 2), 3.0,
+                 rng.random((2000, 3)), 1.0, shape=(200, 200))
+for preset in [None, *tech.presets]:
+    params = tech.params.parse(tech.presets[preset].values) if preset else tech.params()
+    with serial_kernels():
+        alone = tech.paint(img, params, seed=5)
+    got = {}
+
+    def job():
+        with serial_kernels():
+            got["s"] = tech.paint(img, params, seed=5)
+
+    t = threading.Thread(target=job)
+    t.start()
+    while t.is_alive():  # parallel kernels on this thread meanwhile
+        render_strokes(busy, brush_texture=False)
+    t.join()
+    s = got["s"]
+    assert np.array_equal(s.points, alone.points) and np.array_equal(s.color, alone.color), preset
+print("same")
+"""
+
+
+@pytest.mark.parametrize("name", [n for n in TECHNIQUES if get_technique(n).paints_beside])
+def test_a_painter_that_paints_beside_does_so_beside_parallel_kernels(name):
+    """A technique declared ``paints_beside`` paints (every preset) on a thread with serial
+    kernels while this thread runs parallel ones, and gives the strokes it gives alone: run
+    in a subprocess, since numba aborts a process whose pool two threads enter at once (a
+    parallel kernel the painting calls directly, not through ``jit.for_thread``)."""
+    import subprocess
+    import sys
+
+    r = subprocess.run([sys.executable, "-c", _PAINT_BESIDE, name], capture_output=True,
+                       text=True, timeout=600)
+    assert r.returncode == 0 and "same" in r.stdout, r.stderr[-2000:]
+
+
+def test_only_stroke_techniques_paint_beside():
+    from brushwork.registry import register
+    from brushwork.params import Params
+
+    with pytest.raises(ValueError, match="only a 'strokes' technique paints beside"):
+        register("never-registered", params=Params, paints_beside=True)

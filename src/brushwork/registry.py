@@ -80,6 +80,9 @@ class Technique:
     guides: tuple[str, ...] = field(default=())
     painting: Callable[..., Any] | None = field(default=None)
     vector: Callable[..., Any] | None = field(default=None)
+    #: its painting may run on a thread beside one running parallel kernels (every parallel
+    #: kernel it calls goes through :func:`brushwork.jit.for_thread` or ``sized``)
+    paints_beside: bool = field(default=False)
 
     @functools.cached_property
     def presets(self) -> dict[str, Preset]:
@@ -195,6 +198,7 @@ def register(
     render: Callable[..., Any] | None = None,
     painting: Callable[..., Any] | None = None,
     vector: Callable[..., Any] | None = None,
+    paints_beside: bool = False,
 ) -> Callable[[Callable[..., Any]], Callable[..., Any]]:
     """Class the decorated function as technique *name*; returns the function unchanged.
 
@@ -215,6 +219,13 @@ def register(
     flat regions and outlines) names its *vector* function: the technique's arguments,
     returning an object with ``to_svg() -> str``; front ends write it for an ``.svg`` output
     (:meth:`Technique.vector_art`).
+
+    *paints_beside* (a ``strokes`` technique) declares that its painting may run on a thread
+    beside another that runs parallel kernels, under :func:`brushwork.jit.serial_kernels`:
+    every parallel kernel it calls goes through :func:`~brushwork.jit.for_thread` or
+    :func:`~brushwork.jit.sized` (numba's pool takes one caller at a time: a second one at
+    once aborts the process).  The video methods then paint its fresh paintings in two
+    halves at once (tests/test_registry.py checks each such painter beside a busy thread).
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
@@ -224,6 +235,8 @@ def register(
         raise ValueError("only a 'strokes' technique takes a painting function")
     if vector is not None and kind != "image":
         raise ValueError("only an 'image' technique takes a vector function")
+    if paints_beside and kind != "strokes":
+        raise ValueError("only a 'strokes' technique paints beside")
     if not (isinstance(params, type) and issubclass(params, Params)):
         raise TypeError("params must be a Params subclass")
     cited = cite_all(references)
@@ -240,7 +253,8 @@ def register(
         stochastic = "seed" in inspect.signature(fn).parameters
         params.__technique__ = name
         _REGISTRY[name] = Technique(name, fn, params, kind, summary, cited, stochastic,
-                                    render, guides_of(fn), painting, vector)
+                                    render, guides_of(fn), painting, vector,
+                                    paints_beside=bool(paints_beside))
         return fn
 
     return decorate

@@ -20,6 +20,7 @@ from typing import Annotated
 import numpy as np
 
 from ..errors import InputError
+from ..jit import for_thread
 from ..params import param
 from .gradients import BORDER, check_sigma, image_gradients
 
@@ -88,7 +89,7 @@ def structure_tensor(
         gx = gx[:, :, None]
         gy = gy[:, :, None]
     tensor = np.empty(gx.shape[:2] + (3,), dtype=np.float32)
-    _structure_tensor_kernels.tensor_from_gradients(gx, gy, tensor)
+    for_thread(_structure_tensor_kernels.tensor_from_gradients)(gx, gy, tensor)
     if smooth > 0.0:
         tensor = cv2.GaussianBlur(tensor, (0, 0), smooth, sigmaY=smooth, borderType=BORDER)
     return np.ascontiguousarray(tensor)
@@ -186,5 +187,5 @@ def tensor_eigen(tensor: np.ndarray) -> TensorEigen:
     lam2 = np.empty((h, w), dtype=np.float32)
     tangent = np.empty((h, w, 2), dtype=np.float32)
     aniso = np.empty((h, w), dtype=np.float32)
-    _structure_tensor_kernels.tensor_eigen(arr, lam1, lam2, tangent, aniso)
+    for_thread(_structure_tensor_kernels.tensor_eigen)(arr, lam1, lam2, tangent, aniso)
     return TensorEigen(lam1, lam2, tangent, aniso)

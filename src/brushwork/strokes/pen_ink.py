@@ -53,6 +53,7 @@ from ..fields.orientation import fill_orientation, guide_field
 from ..fields.structure_tensor import TensorSigma
 from ..guides import check_mask
 from ..image import check_image, luma
+from ..jit import for_thread
 from ..params import param
 from ..registry import register
 from ..rng import as_generator
@@ -234,7 +235,7 @@ def _outlines(p, mag, gx, gy):
     from . import _pen_ink_kernels as K
 
     edge = np.empty(mag.shape, np.uint8)
-    K.edge_pixels(mag, gx, gy, np.float32(p.outline_threshold), edge)
+    for_thread(K.edge_pixels)(mag, gx, gy, np.float32(p.outline_threshold), edge)
     debug.view("outline-pixels", edge.astype(np.float32), "unit")
     n = int(np.count_nonzero(edge))
     pts, off = _grown(lambda pts, off, c: K.edge_chains(edge, int(round(p.outline_min_length)), _EVERY,
@@ -243,7 +244,7 @@ def _outlines(p, mag, gx, gy):
 
 
 @register("pen-and-ink", params=PenInkParams, kind="strokes", references=["salisbury1997", "jobard1997"],
-          render=render_ink)
+          render=render_ink, paints_beside=True)
 def pen_and_ink(image: np.ndarray, params: PenInkParams | None = None, /, *, seed=None,
                 orientation=None, emphasis=None, **overrides) -> StrokeSet:
     """Pen-and-ink illustration: hatching along an orientation field whose density gives the tone.

@@ -63,7 +63,16 @@ Cost
     All boxes of a frame are painted in one call of the painter, packed side by side
     (:mod:`._mosaic`: painted one call a box, 12-27 boxes a frame cost a whole painting in
     the painters' setup), ink painters' too (their hatching's tone is local: the painter
-    blurs the luma by a few pixels).  The fresh paintings are made with
+    blurs the luma by a few pixels).  A painter declared ``paints_beside`` (its painting
+    mostly serial: pen and ink's streamlines) paints them in two such calls at once, half
+    of the boxes by area on a thread beside with serial kernels (:func:`_halves`,
+    :func:`~._pipeline.serially_beside`; the same seed, the same bits where the stages run
+    in turn): the fresh hatching was two fifths of the main thread's frame, and the second
+    core, which the render and the flow leave half idle, now takes half of it (pen and ink
+    under ``hays-essa`` 0.80-0.84 of per-frame painting's speed end to end -> 0.98-1.10).
+    Not Hertzmann's painter, whose layers run parallel kernels already: no gain measured,
+    and the two paintings' layouts moved its stale share on Big Buck Bunny from 0.092 to
+    0.106 (per-frame 0.096).  The fresh paintings are made with
     flat layer renders (the strokes are rendered textured in the frame) and their error
     maps from the painter's own picture where it has one.  Strokes covered twice over by
     later ones are dropped (paint-over's depth peeling, on the half-size canvas) whenever
@@ -408,19 +417,45 @@ class CarriedPopulation:
             painted[y0:y1, x0:x1] = True
         if not boxes:
             return None, err[::2, ::2], painted[::2, ::2]
-        # the boxes painted in one call, packed side by side (:mod:`._mosaic`): a painter's
-        # setup is paid once, not once a box
+        halves = _halves(boxes, (h, w)) if self.technique.paints_beside else None
+        if halves is None:
+            parts = [self._paint_boxes(frame, seed, boxes)]
+        else:  # two halves at once, one on a thread beside (see the module's Cost)
+            import functools
+
+            from ._pipeline import serially_beside
+
+            other = serially_beside(functools.partial(self._paint_boxes, frame, seed,
+                                                      halves[1]))
+            parts = [self._paint_boxes(frame, seed, halves[0]), other.result()]
+        found = []
+        for strokes, crops in parts:
+            for (y0, x0, y1, x1), crop in crops:
+                err[y0:y1, x0:x1] = crop
+            if strokes is not None and len(strokes):
+                found.append(strokes.replace(id=strokes.id + sum(len(f) for f in found)))
+        fresh = None if not found else found[0] if len(found) == 1 else \
+            StrokeSet.concatenate(found)
+        return fresh, err[::2, ::2], painted[::2, ::2]
+
+    def _paint_boxes(self, frame, seed, boxes):
+        """A fresh painting of *boxes* of the frame in one call, packed side by side
+        (:mod:`._mosaic`: a painter's setup is paid once, not once a box): its strokes on
+        the full canvas (or None) and its error map in each box, ``(strokes, [(box, error
+        crop)])``.  It reads nothing that changes while it runs: it may run on a thread
+        beside (:meth:`_fresh`)."""
+        h, w = self.shape
         img, places = boxes_picture(frame, boxes, MOSAIC_PAD)
         s, canvas = self._paint(img, seed, flat=True)
         if not len(s):
-            return None, err[::2, ::2], painted[::2, ::2]
+            return None, []
         if canvas is None:
             canvas = _full_image(self._raster(s).image, img.shape[:2])
         e = error_map(img, canvas, sigma=_SIGMA)
-        for (y0, x0, y1, x1), (r, c) in zip(boxes, places):
-            err[y0:y1, x0:x1] = e[r:r + y1 - y0, c:c + x1 - x0]
+        crops = [((y0, x0, y1, x1), e[r:r + y1 - y0, c:c + x1 - x0])
+                 for (y0, x0, y1, x1), (r, c) in zip(boxes, places)]
         fresh = unpack_strokes_to_boxes(s, boxes, places, (h, w))
-        return (fresh if len(fresh) else None), err[::2, ::2], painted[::2, ::2]
+        return (fresh if len(fresh) else None), crops
 
     def _births(self, frame, rng, fresh, need, xy, alive) -> None:
         """Strokes of the *fresh* painting anchored in (within their radius of) *need* and
@@ -492,6 +527,28 @@ class CarriedPopulation:
         self.pending, self.pruned = np.array(d["pending"], bool), int(d["pruned"])
         self.resting = np.array(d.get("resting", np.zeros(self.pending.shape)), np.float32)
         self.gaps = None  # made by the next advance, before its frame is rendered
+
+
+_SPLIT_SHARE = 0.05  # a fresh painting of less than this share of the frame: in one call
+
+
+def _halves(boxes, shape):
+    """The *boxes* of a fresh painting of a frame of *shape* in two groups of about the same
+    area (the largest first, each to the group with less), to paint at once on two threads;
+    None for one box, or for boxes under ``_SPLIT_SHARE`` of the frame (not worth a
+    thread).  Boxes are not cut: cut in two (the largest, where it was most of the area),
+    the two paintings left a seam in hatching, lines placed evenly on each side and
+    unevenly across it (the occlusion clip's carried pen-and-ink stale share 0.176 -> 0.197
+    under ``hays-essa``, bar 0.183; whole, 0.180)."""
+    area = [(b[2] - b[0]) * (b[3] - b[1]) for b in boxes]
+    if len(boxes) < 2 or sum(area) < _SPLIT_SHARE * shape[0] * shape[1]:
+        return None
+    groups, load = ([], []), [0, 0]
+    for i in sorted(range(len(boxes)), key=lambda i: (-area[i], i)):
+        k = int(load[1] < load[0])
+        groups[k].append(boxes[i])
+        load[k] += area[i]
+    return groups
 
 
 def _appeared(valid: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ from concurrent.futures import Future, ThreadPoolExecutor
 import numpy as np
 
 __all__ = ["Prefetch", "BackgroundWriter", "CoarseMotion", "overlapping", "beside",
-           "render_beside"]
+           "render_beside", "serially_beside"]
 
 _END = object()
 
@@ -84,6 +84,18 @@ def render_beside(job, *, defer: bool = True):
         if future is not None:
             return future
     return _serially(job)
+
+
+def serially_beside(job, worker: str = "paint") -> Future:
+    """A future of ``job()`` run with serial kernels (:func:`brushwork.jit.serial_kernels`)
+    on the worker *worker* beside the stylizer, which meanwhile may run parallel kernels;
+    where the stages run in turn (:func:`overlapping`), run now, still with serial kernels:
+    where it ran cannot change a bit of its result."""
+    future = beside(_serially, job, worker=worker)
+    if future is None:
+        future = Future()
+        future.set_result(_serially(job))
+    return future
 
 
 class _Failed:
