@@ -224,8 +224,10 @@ def register(
     beside another that runs parallel kernels, under :func:`brushwork.jit.serial_kernels`:
     every parallel kernel it calls goes through :func:`~brushwork.jit.for_thread` or
     :func:`~brushwork.jit.sized` (numba's pool takes one caller at a time: a second one at
-    once aborts the process).  The video methods then paint its fresh paintings in two
-    halves at once (tests/test_registry.py checks each such painter beside a busy thread).
+    once aborts the process).  The carried video methods then paint its fresh paintings in
+    two halves at once (:mod:`brushwork.video._carried`): declare it where that pays, for a
+    painting that runs mostly serial (pen and ink's streamlines; Hertzmann's parallel layers
+    gained nothing).  tests/test_registry.py paints each such technique beside a busy thread.
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")
