@@ -220,9 +220,16 @@ def test_a_video_job_reaches_the_end_shows_its_cut_and_decodes(page, studio, tmp
         frames = list(r)
     assert len(frames) == 20 and frames[0].shape == (48, 64, 3)
 
+    # again, on a clip long enough to be cancelled while it runs (the 20 frames above take a
+    # warm worker 0.2 s: that job could end before the click on cancel reached it)
+    long_clip = tmp_path / "long.mp4"
+    with open_writer(long_clip, fps=10) as w:
+        for t in range(400):
+            w.write(np.roll(a, t, axis=1).astype(np.float32) / 255)
+    _open(page, long_clip, "kuwahara")
     with page.expect_response(lambda r: r.url.endswith("/api/jobs")
                               and r.request.method == "POST") as answer:
-        page.click("#render")  # again, and cancelled while it runs
+        page.click("#render")
     card = f".job[data-job='{answer.value.json()['id']}']"
     page.click(f"{card} button:text('cancel')")
     page.wait_for_selector(f"{card}[data-state=cancelled]", timeout=60_000)
