@@ -168,8 +168,12 @@ img = np.ascontiguousarray(data.astronaut()[60:156, 180:300] / 255.0, dtype=np.f
 rng = np.random.default_rng(0)
 busy = StrokeSet(rng.uniform(0, 200, (4000, 2)).astype(np.float32), np.arange(0, 4001, 2), 3.0,
                  rng.random((2000, 3)), 1.0, shape=(200, 200))
-for preset in [None, *tech.presets]:
-    params = tech.params.parse(tech.presets[preset].values) if preset else tech.params()
+# every preset, and every other choice of a parameter with choices (another code path: the
+# Perona-Malik prefilter's kernels, a painting mode)
+variants = [(p, tech.params.parse(tech.presets[p].values)) for p in tech.presets]
+variants += [(f"{i.name}={c}", tech.params(**{i.name: c})) for i in tech.params.describe()
+             if i.choices for c in i.choices if c != i.default]
+for preset, params in [(None, tech.params()), *variants]:
     with serial_kernels():
         alone = tech.paint(img, params, seed=5)
     got = {}
@@ -191,10 +195,11 @@ print("same")
 
 @pytest.mark.parametrize("name", [n for n in TECHNIQUES if get_technique(n).paints_beside])
 def test_a_painter_that_paints_beside_does_so_beside_parallel_kernels(name):
-    """A technique declared ``paints_beside`` paints (every preset) on a thread with serial
-    kernels while this thread runs parallel ones, and gives the strokes it gives alone: run
-    in a subprocess, since numba aborts a process whose pool two threads enter at once (a
-    parallel kernel the painting calls directly, not through ``jit.for_thread``)."""
+    """A technique declared ``paints_beside`` paints (every preset and parameter choice) on a
+    thread with serial kernels while this thread runs parallel ones, and gives the strokes it
+    gives alone: run in a subprocess, since numba aborts a process whose pool two threads
+    enter at once (a parallel kernel the painting calls directly, not through
+    ``jit.for_thread``)."""
     import subprocess
     import sys
 

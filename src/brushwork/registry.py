@@ -225,9 +225,10 @@ def register(
     every parallel kernel it calls goes through :func:`~brushwork.jit.for_thread` or
     :func:`~brushwork.jit.sized` (numba's pool takes one caller at a time: a second one at
     once aborts the process).  The carried video methods then paint its fresh paintings in
-    two halves at once (:mod:`brushwork.video._carried`): declare it where that pays, for a
-    painting that runs mostly serial (pen and ink's streamlines; Hertzmann's parallel layers
-    gained nothing).  tests/test_registry.py paints each such technique beside a busy thread.
+    two halves at once (:mod:`brushwork.video._carried`): declare it where the fresh
+    painting is a large part of a carried frame (pen and ink's streamlines, Hertzmann's
+    layers; not Haeberli's dabs).  tests/test_registry.py paints each such technique, every
+    preset and parameter choice, beside a busy thread.
     """
     if kind not in KINDS:
         raise ValueError(f"kind must be one of {KINDS}, got {kind!r}")

@@ -1,5 +1,5 @@
-"""A carried painter declared ``paints_beside`` (pen and ink) paints a frame's fresh boxes in
-two halves at once, one on a thread beside (:func:`brushwork.video._carried._halves`): the
+"""A carried painter declared ``paints_beside`` (pen and ink, Hertzmann) paints a frame's fresh
+boxes in two halves at once, one on a thread beside (:func:`brushwork.video._carried._halves`): the
 halves share the work, and where the second one was painted changes no bit of the video."""
 
 from __future__ import annotations
@@ -28,9 +28,9 @@ def test_one_box_or_a_speck_of_work_is_painted_in_one_call():
     assert _carried._halves([(0, 0, 10, 10), (20, 20, 30, 30)], (100, 100)) is None  # 2 %
 
 
-def test_only_serial_painters_paint_beside():
-    assert get_technique("pen-and-ink").paints_beside
-    assert not get_technique("hertzmann").paints_beside  # its layers run parallel already
+def test_the_painters_with_a_large_fresh_painting_paint_beside():
+    assert get_technique("pen-and-ink").paints_beside and get_technique("hertzmann").paints_beside
+    assert not get_technique("haeberli").paints_beside  # its fresh painting is too small to share
 
 
 @pytest.fixture(scope="module")
@@ -40,13 +40,14 @@ def carphone():
     return frames, [None] + [estimate_motion(a, b) for a, b in zip(frames, frames[1:])]
 
 
-def _hatched(frames, motions):
-    s = tm.make_stylizer("pen-and-ink", temporal="hays-essa", seed=2)
+def _painted(painter, frames, motions):
+    s = tm.make_stylizer(painter, temporal="hays-essa", seed=2)
     out = [s.reset(frames[0])] + [s.step(f, m) for f, m in zip(frames[1:], motions[1:])]
     return out, s.strokes()
 
 
-def test_the_second_half_gives_the_same_bits_beside_or_in_turn(carphone, monkeypatch):
+@pytest.mark.parametrize("painter", ["pen-and-ink", "hertzmann"])
+def test_the_second_half_gives_the_same_bits_beside_or_in_turn(painter, carphone, monkeypatch):
     frames, motions = carphone
     halves = []
     split = _carried._halves
@@ -57,10 +58,10 @@ def test_the_second_half_gives_the_same_bits_beside_or_in_turn(carphone, monkeyp
         return got
 
     monkeypatch.setattr(_carried, "_halves", counted)
-    beside, s1 = _hatched(frames, motions)
+    beside, s1 = _painted(painter, frames, motions)
     assert _pipeline.overlapping() and sum(halves) >= 2, halves  # it did split, beside
     monkeypatch.setenv("NUMBA_NUM_THREADS", "1")  # the stages in turn: no thread beside
     assert not _pipeline.overlapping()
-    in_turn, s2 = _hatched(frames, motions)
+    in_turn, s2 = _painted(painter, frames, motions)
     assert all(np.array_equal(a, b) for a, b in zip(beside, in_turn))
     assert np.array_equal(s1.points, s2.points) and np.array_equal(s1.id, s2.id)

@@ -34,6 +34,7 @@ from .. import debug
 from ..errors import ParameterError
 from ..fields.etf import EtfIterations, EtfRadius
 from ..image import REC709, check_image
+from ..jit import for_thread  # (Hertzmann's Perona-Malik prefilter may paint beside: registry)
 from ..params import Params, param
 from ..progress import report
 from ..registry import register
@@ -75,7 +76,7 @@ def padded(img: np.ndarray) -> np.ndarray:
     h, w = img.shape[:2]
     inter = img.reshape(h, w, -1)
     out = np.empty((inter.shape[2], h + 2, w + 2), dtype=np.float32)
-    k.to_padded(inter, out)
+    for_thread(k.to_padded)(inter, out)
     return out
 
 
@@ -93,7 +94,7 @@ def unpadded(buf: np.ndarray, gray: bool) -> np.ndarray:
 
     nc, hp, wp = buf.shape
     out = np.empty((hp - 2, wp - 2, nc), dtype=np.float32)
-    k.from_padded(buf, out)
+    for_thread(k.from_padded)(buf, out)
     return out[..., 0] if gray else out
 
 
@@ -141,7 +142,7 @@ def run_perona_malik(buf, iterations: int, dt, contrast: float, conductance: str
     inv_k2 = np.float32(1.0 / contrast ** 2)
     other = np.empty_like(buf) if scratch is None else scratch
     for i in range(iterations):
-        k.perona_malik_step(buf, other, dt, table, np.float32(scale), inv_k2, conductance == "rational")
+        for_thread(k.perona_malik_step)(buf, other, dt, table, np.float32(scale), inv_k2, conductance == "rational")
         refresh_border(other)
         buf, other = other, buf
         tick(i + 1)

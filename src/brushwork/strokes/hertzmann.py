@@ -43,6 +43,7 @@ from ..fields.blur import gaussian_blur
 from ..fields.orientation import guide_tangent
 from ..filters.diffusion import DiffusionContrast, perona_malik
 from ..guides import check_mask
+from ..jit import for_thread
 from ..image import check_image, luma, to_rgb
 from ..params import param
 from ..progress import report
@@ -254,7 +255,7 @@ def paint_hertzmann(image: np.ndarray, params: HertzmannParams | None = None, /,
 
 
 @register("hertzmann", params=HertzmannParams, kind="strokes", references=["hertzmann1998", "perona1990"],
-          render=render_painting, painting=paint_hertzmann)
+          render=render_painting, painting=paint_hertzmann, paints_beside=True)
 def hertzmann(image: np.ndarray, params: HertzmannParams | None = None, /, *, seed=None, orientation=None,
               emphasis=None, **overrides) -> StrokeSet:
     """Layered painting with curved spline strokes of several sizes (Hertzmann 1998).
@@ -365,11 +366,12 @@ def paint_layers(rgb: np.ndarray, p: HertzmannParams, canvas: np.ndarray, alpha:
         tag = f"r{radius:g}"
         ref = reference(rgb, p.blur_factor * radius, p)
         tx, ty = user_field or gradient_normals(ref, p.direction_smoothing * radius)
-        K.difference(canvas, ref, alpha, np.float32(0.5 * p.opacity), diff)
+        for_thread(K.difference)(canvas, ref, alpha, np.float32(0.5 * p.opacity), diff)
         yb, xb = _bounds(h, p.grid_factor * radius), _bounds(w, p.grid_factor * radius)
         shape = (yb.size - 1, xb.size - 1)
         flag, sx, sy = np.zeros(shape, np.uint8), np.zeros(shape, np.int64), np.zeros(shape, np.int64)
-        K.cell_starts(diff, emph, yb, xb, np.float32(p.threshold), np.float32(p.emphasis_strength), flag, sx, sy)
+        for_thread(K.cell_starts)(diff, emph, yb, xb, np.float32(p.threshold), np.float32(p.emphasis_strength),
+                                  flag, sx, sy)
         if change is not None:
             gate = cell_means(change, yb, xb) > change_threshold
             flag &= gate.astype(np.uint8)
@@ -390,7 +392,7 @@ def paint_layers(rgb: np.ndarray, p: HertzmannParams, canvas: np.ndarray, alpha:
             sign = np.where(rng.random(n) < 0.5, -1.0, 1.0).astype(np.float32)
             pts = np.empty((n, p.max_length + 1, 2), np.float32)
             count = np.empty(n, np.int64)
-            K.grow_strokes(x0, y0, sign, ref, canvas, tx, ty, np.float32(radius),
+            for_thread(K.grow_strokes)(x0, y0, sign, ref, canvas, tx, ty, np.float32(radius),
                            np.float32(p.curvature_filter), p.min_length, p.max_length, VANISH, pts, count)
             keep = np.arange(p.max_length + 1)[None, :] < count[:, None]
             colors = _jitter(ref[y0, x0], p, rng)
@@ -404,7 +406,7 @@ def paint_layers(rgb: np.ndarray, p: HertzmannParams, canvas: np.ndarray, alpha:
             pieces.append(layer)
             n_done += n
         debug.view(f"canvas-{tag}", canvas, "image")
-        error = float(K.mean_distance(canvas, rgb))
+        error = float(for_thread(K.mean_distance)(canvas, rgb))
         info.append({"radius": float(radius), "strokes": int(n), "error": round(error, 4)})
         report(li + 1, len(radii), "hertzmann")
     meta = {} if meta is None else {**meta, "layers": info}

@@ -63,17 +63,21 @@ Cost
     All boxes of a frame are painted in one call of the painter, packed side by side
     (:mod:`._mosaic`: painted one call a box, 12-27 boxes a frame cost a whole painting in
     the painters' setup), ink painters' too (their hatching's tone is local: the painter
-    blurs the luma by a few pixels).  A painter declared ``paints_beside`` (its painting
-    mostly serial: pen and ink's streamlines) paints them in two such calls at once, half
-    of the boxes by area on a thread beside with serial kernels (:func:`_halves`,
-    :func:`~._pipeline.serially_beside`; the same seed, the same bits where the stages run
-    in turn): the fresh hatching was two fifths of the main thread's frame, and the second
-    core, which the render and the flow leave half idle, now takes half of it (pen and ink
-    under ``hays-essa`` 0.80-0.84 of per-frame painting's speed end to end -> 0.98-1.10).
-    Not Hertzmann's painter, whose layers run parallel kernels already: no gain measured,
-    and the two paintings' layouts moved its stale share on Big Buck Bunny from 0.092 to
-    0.106 (per-frame 0.096).  The fresh paintings are made with
-    flat layer renders (the strokes are rendered textured in the frame) and their error
+    blurs the luma by a few pixels).  A painter declared ``paints_beside`` (pen and ink,
+    Hertzmann) paints them in two such calls at once, half of the boxes by area on a thread
+    beside with serial kernels (:func:`_halves`, :func:`~._pipeline.serially_beside`; the
+    same seed, the same bits where the stages run in turn).  Pen and ink's painting is mostly
+    serial (its streamlines): the fresh hatching was two fifths of the main thread's frame,
+    and the second core, which the render and the flow leave half idle, now takes half of it
+    (pen and ink under ``hays-essa`` 0.80-0.84 of per-frame painting's speed end to end ->
+    0.98-1.10).  Hertzmann's painter too, although its layers run parallel kernels: beside
+    the frame's render (a thread of serial kernels) a parallel kernel is no faster than one
+    thread (its pool splits the work in two fixed halves and one of them shares a core with
+    the render), so the main thread's fresh painting, half of its frame, ran as if serial
+    while the second core waited for it (under ``hays-essa`` 0.75-0.78 of per-frame
+    painting's speed -> 0.92-1.02, three interleaved runs; Big Buck Bunny's stale share over seeds
+    1-7 0.103 -> 0.108 on average, per-frame 0.095, bar 0.14).  The fresh paintings are made
+    with flat layer renders (the strokes are rendered textured in the frame) and their error
     maps from the painter's own picture where it has one.  Strokes covered twice over by
     later ones are dropped (paint-over's depth peeling, on the half-size canvas) whenever
     the set has grown by half: the set stays about a painting's size and the render does
