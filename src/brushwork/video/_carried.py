@@ -4,8 +4,9 @@ Haeberli, moments, relaxation, pen and ink).
 
 The first frame of a shot is painted by the technique; every stroke's control points are then
 carried by the flow and its colour resampled from the frame; strokes that became occluded, left
-the frame or crowd their layer die; new strokes come from fresh paintings of the frame where
-content appeared or a hole opened (see :mod:`._stroke_video`).
+the frame or crowd their layer die (ink lines crowd only the lines of about their course: pen
+and ink cross-hatches, :func:`_courses`); new strokes come from fresh paintings of the frame
+where content appeared or a hole opened (see :mod:`._stroke_video`).
 
 Occlusion
     By default (``hays-essa``, which fades such strokes out instead) a stroke dies when its
@@ -165,6 +166,12 @@ class CarriedPopulation:
         self.layers = join_columns(self.layers, row)
         return len(self.layers["group"]) - 1
 
+    def _courses(self, strokes: StrokeSet) -> np.ndarray | None:
+        """Of ink painters, each line's course (:func:`_courses`): lines crowd only lines of
+        about their own course; None for the others (strokes of one layer crowd each other
+        whatever their direction)."""
+        return _courses(strokes) if self.ink else None
+
     def start(self, frame, rng, seed) -> None:
         self._blurs = {}
         s = self._paint(frame, seed)
@@ -173,17 +180,19 @@ class CarriedPopulation:
         group = self._groups(s.radius)
         self.layers = {"group": np.zeros(0, np.int64), "spacing": np.zeros(0),
                        "lo": np.zeros(0), "hi": np.zeros(0)}
+        # ink painters (pen and ink) draw every stroke in one colour that is not the image's:
+        # their strokes keep it instead of following the frame
+        self.ink = bool(len(s)) and float(np.ptp(s.color, axis=0).max()) < 1e-3
         keep = np.ones(len(s), bool)
+        course = self._courses(s)
         for g in np.unique(group).tolist():
             sel = np.flatnonzero(group == g)
             row = self._layer(g, xy[sel], s.order[sel])
             d = self.options.min_distance * self.layers["spacing"][row]
-            keep[sel] = thin_out(xy[sel], d, rng)
+            for part in _by_course(sel, course):
+                keep[part] = thin_out(xy[part], d, rng)
         s, xy, group = s.select(keep), xy[keep], group[keep]
         n = len(s)
-        # ink painters (pen and ink) draw every stroke in one colour that is not the image's:
-        # their strokes keep it instead of following the frame
-        self.ink = bool(n) and float(np.ptp(s.color, axis=0).max()) < 1e-3
         self.base = s
         self.cols = {"offset": s.color - self._samples(frame, xy, group), "group": group,
                      "age": np.full(n, max(self.fade_frames, 1), np.int64),
@@ -310,10 +319,12 @@ class CarriedPopulation:
                                                          self.base.color))
         gone = occluded & (cols["occluded"] > self.occlusion_frames)
         dying = gone | ~inside | self._retired(frame)  # occluded, or no longer depicting it
+        course = self._courses(self.base)
         for row, g in enumerate(self.layers["group"].tolist()):
             sel = np.flatnonzero((cols["group"] == g) & (cols["fade"] < 0) & ~dying)
             d = self.options.min_distance * self.layers["spacing"][row]
-            dying[sel[~thin_out(xy[sel], d, rng)]] = True
+            for part in _by_course(sel, course):
+                dying[part[~thin_out(xy[part], d, rng)]] = True
         # Where the carried painting shows the frame worse than it did when it was painted
         # (its error map, carried by the flow like the strokes) and a fresh painting of this
         # frame shows it better -- detail of content that was occluded, hatching that piled
@@ -474,6 +485,7 @@ class CarriedPopulation:
         if self.line_births and self.ink:  # a line, not only its middle, on what needs it
             cand |= share_on(fresh, need) > _LINE_SHARE
         fgroup = self._groups(fresh.radius)
+        course, fcourse = self._courses(self.base), self._courses(fresh)
         order = np.zeros(len(fresh))
         for g in np.unique(fgroup[cand]).tolist():
             sel = np.flatnonzero(cand & (fgroup == g))
@@ -481,7 +493,9 @@ class CarriedPopulation:
             mine = alive & (self.cols["group"] == g)
             if mine.any():
                 d = self.options.min_distance * self.layers["spacing"][row]
-                cand[sel[near_points(xy[mine], fxy[sel], d)]] = False
+                for part in _by_course(sel, fcourse):
+                    near = mine if course is None else mine & (course == fcourse[part[0]])
+                    cand[part[near_points(xy[near], fxy[part], d)]] = False
             sel = sel[cand[sel]]
             order[sel] = fresh_keys(rng, len(sel), self.layers["lo"][row],
                                     self.layers["hi"][row])
@@ -534,6 +548,32 @@ class CarriedPopulation:
 
 
 _SPLIT_SHARE = 0.05  # a fresh painting of less than this share of the frame: in one call
+
+
+_COURSES = 4  # ink lines crowd lines whose chord lies in their quarter of the half-turn
+
+
+def _courses(strokes: StrokeSet) -> np.ndarray:
+    """``(n,)`` int: the quarter of the half-turn (0-3, 45 degrees each) in which the chord
+    of each stroke (its first control point to its last) lies.  Pen and ink cross-hatches
+    (a second direction at 80 degrees, a third between them): its lines of one direction
+    are spaced evenly, but lines of different directions cross, their middles as close as
+    the painter puts them.  Thinned out by distance alone, a carried painting lost the
+    crossing lines wherever two directions overlap, at its very first frame (the dark tones
+    went lighter: stale share at a shot's start 0.20 against per-frame's 0.12 on the
+    occlusion clip, 0.23 against 0.10 after its cut) and the births refused them after."""
+    p = strokes.points.astype(np.float64)
+    a, b = p[strokes.offsets[:-1]], p[strokes.offsets[1:] - 1]
+    angle = np.mod(np.arctan2(b[:, 1] - a[:, 1], b[:, 0] - a[:, 0]), np.pi)
+    return np.minimum((angle * (_COURSES / np.pi)).astype(np.int64), _COURSES - 1)
+
+
+def _by_course(sel: np.ndarray, course) -> list[np.ndarray]:
+    """*sel* (indices) split by *course* (None: not split)."""
+    if course is None or not len(sel):
+        return [sel]
+    c = course[sel]
+    return [sel[c == k] for k in np.unique(c).tolist()]
 
 
 def _halves(boxes, shape):
