@@ -393,7 +393,8 @@ def paint_layers(rgb: np.ndarray, p: HertzmannParams, canvas: np.ndarray, alpha:
             pts = np.empty((n, p.max_length + 1, 2), np.float32)
             count = np.empty(n, np.int64)
             for_thread(K.grow_strokes)(x0, y0, sign, ref, canvas, tx, ty, np.float32(radius),
-                           np.float32(p.curvature_filter), p.min_length, p.max_length, VANISH, pts, count)
+                                       np.float32(p.curvature_filter), p.min_length, p.max_length, VANISH,
+                                       pts, count)
             keep = np.arange(p.max_length + 1)[None, :] < count[:, None]
             colors = _jitter(ref[y0, x0], p, rng)
             seq = n_done + np.arange(n, dtype=np.int64)

@@ -75,11 +75,12 @@ Cost
     the frame's render (a thread of serial kernels) a parallel kernel is no faster than one
     thread (its pool splits the work in two fixed halves and one of them shares a core with
     the render), so the main thread's fresh painting, half of its frame, ran as if serial
-    while the second core waited for it (under ``hays-essa`` 0.75-0.78 of per-frame
-    painting's speed -> 0.92-1.02, three interleaved runs; Big Buck Bunny's stale share over seeds
-    1-7 0.103 -> 0.108 on average, per-frame 0.095, bar 0.14).  The fresh paintings are made
-    with flat layer renders (the strokes are rendered textured in the frame) and their error
-    maps from the painter's own picture where it has one.  Strokes covered twice over by
+    while the second core waited for it (under ``hays-essa`` 1.08-1.29 times as fast in
+    one process with the halves off and on in turn, four rounds; 0.89-0.95 of per-frame
+    painting's speed in the benchmark's tables, 0.78 before; Big Buck Bunny's stale share
+    over seeds 1-7 0.103 -> 0.108 on average, per-frame 0.095, bar 0.14).  The fresh
+    paintings are made with flat layer renders (the strokes are rendered textured in the
+    frame) and their error maps from the painter's own picture where it has one.  Strokes covered twice over by
     later ones are dropped (paint-over's depth peeling, on the half-size canvas) whenever
     the set has grown by half: the set stays about a painting's size and the render does
     not pay for buried paint.  The maps behind the decisions (errors, coverage) are made on
@@ -113,6 +114,7 @@ _KEEP_DEPTH = 2       # ... covered this many times over (as paint-over's keep_d
 _VISIBLE_SHARE = 0.5  # occlusion grace: occluded below this share of visible control points
 _LINE_SHARE = 0.25    # line births: a fresh line on need at more than this share of its points
 _REST = 5             # frames stale paint rests after a fresh painting showed it no better
+_COURSES = 4          # ink lines crowd lines whose chord lies in their quarter of the half-turn
 
 
 class CarriedPopulation:
@@ -548,9 +550,6 @@ class CarriedPopulation:
 
 
 _SPLIT_SHARE = 0.05  # a fresh painting of less than this share of the frame: in one call
-
-
-_COURSES = 4  # ink lines crowd lines whose chord lies in their quarter of the half-turn
 
 
 def _courses(strokes: StrokeSet) -> np.ndarray:
