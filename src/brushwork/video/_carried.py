@@ -99,6 +99,7 @@ from ..image import check_image, to_rgb
 from ..fields.colour_difference import error_map, lowpass
 from ..strokes.model import StrokeSet
 from ._mosaic import MOSAIC_PAD, boxes_picture, unpack_strokes_to_boxes
+from ._paint_over_strokes import is_ink
 from ._stroke_video import (StrokeMotionParams, age_and_fade, anchored_near, anchors,
                             beside_safe, carry_strokes, fade_factor, flat_half_raster,
                             fresh_keys, gap_dabs, half_size, join_columns, median_spacing,
@@ -168,7 +169,7 @@ class CarriedPopulation:
         self.layers = join_columns(self.layers, row)
         return len(self.layers["group"]) - 1
 
-    def _courses(self, strokes: StrokeSet) -> np.ndarray | None:
+    def _courses_of(self, strokes: StrokeSet) -> np.ndarray | None:
         """Of ink painters, each line's course (:func:`_courses`): lines crowd only lines of
         about their own course; None for the others (strokes of one layer crowd each other
         whatever their direction)."""
@@ -184,9 +185,9 @@ class CarriedPopulation:
                        "lo": np.zeros(0), "hi": np.zeros(0)}
         # ink painters (pen and ink) draw every stroke in one colour that is not the image's:
         # their strokes keep it instead of following the frame
-        self.ink = bool(len(s)) and float(np.ptp(s.color, axis=0).max()) < 1e-3
+        self.ink = is_ink(s)
         keep = np.ones(len(s), bool)
-        course = self._courses(s)
+        course = self._courses_of(s)
         for g in np.unique(group).tolist():
             sel = np.flatnonzero(group == g)
             row = self._layer(g, xy[sel], s.order[sel])
@@ -321,7 +322,7 @@ class CarriedPopulation:
                                                          self.base.color))
         gone = occluded & (cols["occluded"] > self.occlusion_frames)
         dying = gone | ~inside | self._retired(frame)  # occluded, or no longer depicting it
-        course = self._courses(self.base)
+        course = self._courses_of(self.base)
         for row, g in enumerate(self.layers["group"].tolist()):
             sel = np.flatnonzero((cols["group"] == g) & (cols["fade"] < 0) & ~dying)
             d = self.options.min_distance * self.layers["spacing"][row]
@@ -487,7 +488,7 @@ class CarriedPopulation:
         if self.line_births and self.ink:  # a line, not only its middle, on what needs it
             cand |= share_on(fresh, need) > _LINE_SHARE
         fgroup = self._groups(fresh.radius)
-        course, fcourse = self._courses(self.base), self._courses(fresh)
+        course, fcourse = self._courses_of(self.base), self._courses_of(fresh)
         order = np.zeros(len(fresh))
         for g in np.unique(fgroup[cand]).tolist():
             sel = np.flatnonzero(cand & (fgroup == g))
